@@ -1,0 +1,47 @@
+"""State estimation for an autonomous forklift (AGV): model, simulation and filters.
+
+Every module is reachable as an attribute (``agv.model``, ``agv.symbolic``, ...); they are
+imported on first use, so that ``import agv`` stays fast and sympy is loaded only when the
+model is first needed. The everyday names are re-exported here.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__version__ = "0.1.0"
+
+_MODULES = (
+    "measurements",
+    "model",
+    "params",
+    "plotting",
+    "scenario",
+    "simulation",
+    "symbolic",
+)
+_NAMES = {
+    "VehicleParams": "params",
+    "Measurements": "measurements",
+    "Scenario": "scenario",
+    "Sensor": "scenario",
+    "case_study": "scenario",
+    "validation_cases": "scenario",
+    "Run": "simulation",
+    "simulate": "simulation",
+}
+
+__all__ = [*_MODULES, *_NAMES]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _MODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    if name in _NAMES:
+        return getattr(importlib.import_module(f"{__name__}.{_NAMES[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])

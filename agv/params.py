@@ -1,0 +1,181 @@
+"""Geometric and inertial parameters of the forklift.
+
+The defaults are the report's ``Muletto_parametri.m``, modelled on a CESAB BLITZ 420.
+The report's formulas are kept as they are, including two that look wrong (see the
+"Checks on the report" page of the book):
+
+* ``Ipy`` uses ``ma``, the mass of a *front* wheel, for the rear wheel;
+* the disc formula ``0.5 m r^2`` (the inertia of a disc about its spin axis) is given to
+  the yaw inertias ``Iaz`` and ``Ipz``, while the equations use ``Iay`` and ``Ipy`` where
+  the spin inertias belong.
+
+``wheel_inertia="disc"`` swaps in the textbook inertias of a solid disc instead, so that
+the effect of those choices can be measured.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Literal
+
+WheelInertia = Literal["report", "disc"]
+
+_POSITIVE_FIELDS = ("Mv", "ma", "mp", "Lv", "L", "d", "ra", "rp", "sa", "sp")
+_NONNEGATIVE_FIELDS = ("f",)
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Parameters of the three-wheeled AGV.
+
+    Lengths in metres, masses in kilograms, inertias in kg m^2.
+
+    Parameters
+    ----------
+    Mv : float
+        Chassis mass.
+    ma : float
+        Mass of one front (idle) wheel.
+    mp : float
+        Mass of the rear (steered and driven) wheel.
+    Lv : float
+        Vehicle length.
+    L : float
+        Wheelbase: front axle to rear wheel.
+    d : float
+        Half track: vehicle axis to each front wheel.
+    f : float
+        Distance from the front of the vehicle to the front axle.
+    ra, rp : float
+        Front and rear wheel radius.
+    sa, sp : float
+        Front and rear wheel width.
+    wheel_inertia : {"report", "disc"}
+        ``"report"`` keeps the report's inertia formulas; ``"disc"`` uses those of a solid
+        disc (spin ``m r^2 / 2``, about a diameter ``m r^2 / 4 + m s^2 / 12``), with each
+        wheel's own mass.
+
+    Raises
+    ------
+    ValueError
+        If a mass or length is not a finite positive number, if ``f`` is negative, or if
+        the wheelbase (and with it the centre of mass) does not fit inside the vehicle.
+    """
+
+    Mv: float = 352.0
+    ma: float = 26.0
+    mp: float = 17.0
+    Lv: float = 2.236
+    L: float = 1.53
+    d: float = 0.425
+    f: float = 0.366
+    ra: float = 0.23
+    rp: float = 0.19
+    sa: float = 0.178
+    sp: float = 0.127
+    wheel_inertia: WheelInertia = "report"
+
+    def __post_init__(self) -> None:
+        for item in fields(self):
+            if item.name == "wheel_inertia":
+                continue
+            value = getattr(self, item.name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise TypeError(f"{item.name} must be a real number, got {type(value).__name__}")
+            if not math.isfinite(value):
+                raise ValueError(f"{item.name} must be finite, got {value}")
+        for name in _POSITIVE_FIELDS:
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        for name in _NONNEGATIVE_FIELDS:
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be non-negative, got {getattr(self, name)}")
+        if self.wheel_inertia not in ("report", "disc"):
+            raise ValueError(
+                f"wheel_inertia must be 'report' or 'disc', got {self.wheel_inertia!r}"
+            )
+        if self.f >= self.Lv:
+            raise ValueError(f"f must be shorter than the vehicle length Lv, got f={self.f}")
+        if self.f + self.L > self.Lv:
+            # l is a mass-weighted mean of 0 (front wheels), L (rear wheel) and
+            # (Lv - f) / 2 (chassis), so this also keeps the centre of mass inside.
+            raise ValueError(
+                f"L must fit behind the front axle inside the vehicle (f + L <= Lv), got L={self.L}"
+            )
+
+    @property
+    def total_mass(self) -> float:
+        """Mass of chassis and three wheels, kg."""
+        return self.Mv + self.mp + 2 * self.ma
+
+    @property
+    def l(self) -> float:  # noqa: E743 - the report's name
+        """Centre of mass behind the front axle, m (report: ``l``)."""
+        return (self.L * self.mp + 0.5 * (self.Lv - self.f) * self.Mv) / self.total_mass
+
+    @property
+    def Iaz(self) -> float:
+        """Front wheel inertia about its vertical (yaw) axis."""
+        if self.wheel_inertia == "disc":
+            return _disc_diameter_inertia(self.ma, self.ra, self.sa)
+        return 0.5 * self.ma * self.ra**2
+
+    @property
+    def Ipz(self) -> float:
+        """Rear wheel inertia about its vertical (steering) axis."""
+        if self.wheel_inertia == "disc":
+            return _disc_diameter_inertia(self.mp, self.rp, self.sp)
+        return 0.5 * self.mp * self.rp**2
+
+    @property
+    def Iay(self) -> float:
+        """Front wheel inertia about its axle (spin axis)."""
+        if self.wheel_inertia == "disc":
+            return 0.5 * self.ma * self.ra**2
+        return 0.5 * self.Iaz + self.ma * self.sa**2 / 12
+
+    @property
+    def Ipy(self) -> float:
+        """Rear wheel inertia about its axle (spin axis); the report uses ``ma`` here."""
+        if self.wheel_inertia == "disc":
+            return 0.5 * self.mp * self.rp**2
+        return 0.5 * self.Ipz + self.ma * self.sp**2 / 12
+
+    @property
+    def Igz(self) -> float:
+        """Chassis inertia about the vertical axis through its centre of mass."""
+        return self.Mv * ((2 * self.d) ** 2 + self.Lv**2) / 12
+
+    @property
+    def a(self) -> float:
+        """Effective translating mass, kg: ``Mv + mp + 2 ma + 2 Iay / ra^2``."""
+        return self.total_mass + 2 * self.Iay / self.ra**2
+
+    @property
+    def b(self) -> float:
+        """Half the effective yaw inertia about the front axle midpoint, kg m^2."""
+        return 0.5 * (
+            self.Mv * self.l**2
+            + self.mp * self.L**2
+            + 2 * self.ma * self.d**2
+            + self.Igz
+            + self.Ipz
+            + 2 * self.Iaz
+            + 2 * self.Iay * (self.d / self.ra) ** 2
+        )
+
+    @property
+    def c(self) -> float:
+        """First moment of mass about the front axle, kg m: ``Mv l + mp L``."""
+        return self.Mv * self.l + self.mp * self.L
+
+    def primitive_values(self) -> dict[str, float]:
+        """The values of the symbols used by :mod:`agv.symbolic`, by name."""
+        names = ("Mv", "ma", "mp", "L", "d", "l", "ra", "rp", "Iaz", "Ipz", "Iay", "Ipy", "Igz")
+        return {name: float(getattr(self, name)) for name in names}
+
+
+def _disc_diameter_inertia(mass: float, radius: float, width: float) -> float:
+    """Inertia of a solid cylinder about a diameter through its centre."""
+    return mass * radius**2 / 4 + mass * width**2 / 12
