@@ -1,0 +1,89 @@
+# Build and test the book. Needs only Python 3.11 on the machine; everything else is
+# installed into .venv from requirements.txt (pinned) and pyproject.toml (the agv package).
+#
+#   make test                 unit tests (pytest tests) and every notebook under nbval
+#   make book                 execute every notebook, build the HTML into _build/html
+#   make chapter NB=notebooks/02-validation.ipynb
+#                             execute one chapter; full outputs land in _build/executed/
+#   make outputs [NB=...]     re-execute notebooks and store them stripped (what git keeps)
+#   make lint                 ruff, and stored notebooks are stripped and PNG-only
+#   make clean                remove _build and caches (keeps .venv); distclean also .venv
+
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DEFAULT_GOAL := help
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+BUILD := _build
+NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
+NB ?=
+PY_DIRS := $(wildcard agv tests benchmarks tools)
+
+# The venv's tools first (jupyter, the kernel's python); quiet, deterministic kernels.
+export PATH := $(abspath $(BIN)):$(PATH)
+export PYDEVD_DISABLE_FILE_VALIDATION := 1
+# Progress bars belong to interactive sessions, not to the built pages or the test logs.
+export TQDM_DISABLE := 1
+
+JB_FLAGS := --builder html -W -n --keep-going
+NBVAL_FLAGS := --nbval-lax --nbval-current-env --nbval-cell-timeout=600 \
+	--nbval-sanitize-with tools/nbval_sanitize.cfg -p no:cacheprovider
+
+.PHONY: help venv test test-unit test-notebooks book check-offline chapter outputs \
+	lint format clean distclean
+
+help:
+	@sed -n '1,/^$$/p' Makefile | sed -n 's/^# \{0,1\}//p'
+
+venv: $(STAMP)
+
+# Re-installed whenever the pins or the package metadata change.
+$(STAMP): requirements.txt pyproject.toml
+	@test -x $(BIN)/python || { echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
+	$(BIN)/python -m pip install --quiet -r requirements.txt
+	$(BIN)/python -m pip install --quiet --no-deps -e .
+	@touch $@
+
+test: test-unit test-notebooks
+
+test-unit: $(STAMP)
+	$(BIN)/python -m pytest tests
+
+# nbval runs each notebook in a fresh kernel and compares the outputs of the cells
+# marked "# NBVAL_CHECK_OUTPUT". AGV_QUICK=1 lets a notebook shorten long loops.
+test-notebooks: $(STAMP)
+	AGV_QUICK=1 $(BIN)/python -m pytest $(NBVAL_FLAGS) notebooks/
+
+book: $(STAMP)
+	$(BIN)/jupyter-book build . $(JB_FLAGS)
+	$(BIN)/python tools/check_offline.py $(BUILD)/html
+	@echo "open $(BUILD)/html/index.html"
+
+check-offline: $(STAMP)
+	$(BIN)/python tools/check_offline.py $(BUILD)/html
+
+chapter: $(STAMP)
+	@test -n "$(NB)" || { echo "usage: make chapter NB=notebooks/02-validation.ipynb"; exit 2; }
+	$(BIN)/python tools/refresh_outputs.py --full-to $(BUILD)/executed $(NB)
+
+outputs: $(STAMP)
+	$(BIN)/python tools/refresh_outputs.py $(or $(NB),$(NOTEBOOKS))
+
+lint: $(STAMP)
+	$(BIN)/ruff check $(PY_DIRS)
+	$(BIN)/ruff format --check $(PY_DIRS)
+	$(if $(NOTEBOOKS),$(BIN)/python tools/refresh_outputs.py --check $(NOTEBOOKS))
+
+format: $(STAMP)
+	$(BIN)/ruff format $(PY_DIRS)
+	$(BIN)/ruff check --fix $(PY_DIRS)
+
+clean:
+	rm -rf $(BUILD) .pytest_cache .ruff_cache .jupyter_cache
+	find . -path ./$(VENV) -prune -o -name __pycache__ -type d -prune -exec rm -rf {} +
+
+distclean: clean
+	rm -rf $(VENV) *.egg-info
