@@ -1,0 +1,17 @@
+# Table of contents (jb-book format): https://jupyterbook.org/en/stable/structure/toc.html
+# Only the files listed here are built (only_build_toc_files: true in _config.yml).
+format: jb-book
+root: book/intro
+parts:
+  - caption: The model
+    numbered: true
+    chapters:
+      - file: notebooks/01-model
+      - file: notebooks/02-validation
+      - file: notebooks/03-case-study
+  - caption: Appendices
+    chapters:
+      - file: book/checks
+      - file: book/notation
+      - file: book/datasheets
+      - file: book/bibliography
