@@ -9,6 +9,8 @@ logo: ""
 
 # Build only the pages listed in _toc.yml; everything else in the tree is ignored.
 only_build_toc_files: true
+# Caches that tools write into the tree (pytest's .pytest_cache holds a README.md) must be
+# listed too: a stray page outside the TOC is a warning, and warnings are errors.
 exclude_patterns:
   - .venv
   - _build
@@ -17,9 +19,17 @@ exclude_patterns:
   - tools
   - agv
   - docs
+  - .ci
+  - .git
+  - .github
+  - .pytest_cache
+  - .ruff_cache
+  - .jupyter_cache
+  - "*.egg-info"
+  - "**/.ipynb_checkpoints"
+  - "**/__pycache__"
   - README.md
   - LICENSE
-  - "**.ipynb_checkpoints"
 
 # Every notebook is executed on every build, in a fresh kernel, with its own folder as
 # the working directory. An exception in any cell fails the build.
