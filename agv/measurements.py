@@ -1,0 +1,159 @@
+"""A time-ordered stream of sensor samples, as the filters consume it.
+
+Each record is ``(time, sensor, value)``. Records are sorted by time; records at the same
+instant form a group, which a filter processes as one stacked measurement. A ``NaN`` value
+is a missing sample (a dropped packet, a sensor outage): it keeps its place in the stream so
+that the timing stays visible, and the filters skip it on purpose.
+
+Equal instants are recognised by exact float equality, so the times of different sensors
+must be built the same way; :func:`agv.scenario.multiples` does that.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from agv.model import SENSOR_NAMES
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class Measurements:
+    """Sensor samples ``(times[i], sensors[i], values[i])`` in non-decreasing time order.
+
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        Sample times, s; finite and non-decreasing.
+    sensors : array_like of str, shape (n,)
+        Which sensor each sample comes from, names from :data:`agv.model.SENSOR_NAMES`.
+    values : array_like, shape (n,)
+        Sampled values; ``NaN`` marks a missing sample, which the filters skip.
+
+    Raises
+    ------
+    ValueError
+        If the arrays are not 1-D of one length, a time is not finite, the times decrease,
+        a sensor name is unknown, or a value is infinite.
+    """
+
+    times: NDArray[np.float64]
+    sensors: NDArray[np.str_]
+    values: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        times = np.array(self.times, dtype=float)
+        sensors = np.array(self.sensors, dtype=str)
+        values = np.array(self.values, dtype=float)
+        for name, array in (("times", times), ("sensors", sensors), ("values", values)):
+            if array.ndim != 1:
+                raise ValueError(f"{name} must be 1-D, got shape {array.shape}")
+        if not times.size == sensors.size == values.size:
+            raise ValueError(
+                "times, sensors and values must have the same length, got "
+                f"{times.size}, {sensors.size}, {values.size}"
+            )
+        if not np.all(np.isfinite(times)):
+            raise ValueError("times must be finite")
+        if np.any(np.diff(times) < 0):
+            raise ValueError("times must be sorted (non-decreasing)")
+        unknown = sorted(set(sensors.tolist()) - set(SENSOR_NAMES))
+        if unknown:
+            raise ValueError(f"sensors must be in {SENSOR_NAMES}, got {unknown}")
+        if np.any(np.isinf(values)):
+            raise ValueError("values must be finite or NaN (missing)")
+        object.__setattr__(self, "times", _frozen(times))
+        object.__setattr__(self, "sensors", _frozen(sensors))
+        object.__setattr__(self, "values", _frozen(values))
+
+    @classmethod
+    def from_samples(cls, samples: Mapping[str, tuple[ArrayLike, ArrayLike]]) -> Measurements:
+        """Merge per-sensor sample series into one time-ordered stream.
+
+        Parameters
+        ----------
+        samples : mapping of str to (times, values)
+            For each sensor its sample times and values, 1-D arrays of one length; the
+            times of one sensor need not be sorted.
+
+        Returns
+        -------
+        Measurements
+            Sorted by time; records at the same time are ordered as
+            :data:`agv.model.SENSOR_NAMES`, and each sensor's own order is kept.
+        """
+        names = sorted(samples, key=_canonical_rank)
+        times, sensors, values = [], [], []
+        for name in names:
+            t, v = (np.atleast_1d(np.asarray(a, dtype=float)) for a in samples[name])
+            if t.shape != v.shape or t.ndim != 1:
+                raise ValueError(f"samples[{name!r}] must be two 1-D arrays of one length")
+            times.append(t)
+            values.append(v)
+            sensors.append(np.full(t.size, name, dtype=object))
+        if not names:
+            return cls(np.empty(0), np.empty(0, dtype=str), np.empty(0))
+        times_all = np.concatenate(times)
+        order = np.argsort(times_all, kind="stable")
+        return cls(
+            times_all[order],
+            np.concatenate(sensors)[order].astype(str),
+            np.concatenate(values)[order],
+        )
+
+    def __len__(self) -> int:
+        return int(self.times.size)
+
+    @property
+    def sensor_names(self) -> tuple[str, ...]:
+        """The sensors present, in the order of :data:`agv.model.SENSOR_NAMES`."""
+        present = set(self.sensors.tolist())
+        return tuple(name for name in SENSOR_NAMES if name in present)
+
+    def of(self, sensor: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Times and values of one sensor's samples (empty arrays if it has none)."""
+        if sensor not in SENSOR_NAMES:
+            raise ValueError(f"sensor must be in {SENSOR_NAMES}, got {sensor!r}")
+        mask = self.sensors == sensor
+        return _frozen(self.times[mask]), _frozen(self.values[mask])
+
+    def groups(self) -> Iterator[tuple[float, tuple[str, ...], NDArray[np.float64]]]:
+        """The records grouped by equal time, in time order.
+
+        Yields
+        ------
+        time : float
+            The common sample time, s.
+        sensors : tuple of str
+            The sensors sampled at that time, in stream order.
+        values : numpy.ndarray
+            Their values, shape (len(sensors),); NaN for a missing sample.
+        """
+        if not len(self):
+            return
+        starts = np.flatnonzero(np.r_[True, self.times[1:] != self.times[:-1]])
+        ends = np.r_[starts[1:], len(self)]
+        for start, end in zip(starts, ends, strict=True):
+            yield (
+                float(self.times[start]),
+                tuple(self.sensors[start:end].tolist()),
+                _frozen(self.values[start:end].copy()),
+            )
+
+    def unique_times(self) -> NDArray[np.float64]:
+        """The distinct sample times, sorted, s."""
+        return _frozen(np.unique(self.times))
+
+
+def _canonical_rank(name: str) -> int:
+    if name not in SENSOR_NAMES:
+        raise ValueError(f"samples keys must be in {SENSOR_NAMES}, got {name!r}")
+    return SENSOR_NAMES.index(name)
