@@ -90,6 +90,7 @@ sphinx:
   extra_extensions:
     - sphinxcontrib.bibtex
     - sphinx-mathjax-offline
+    - sphinx_exercise
   # Drops sphinx-thebe's CDN loader from every page (Jupyter Book always loads thebe).
   local_extensions:
     offline_assets: tools/
