@@ -98,6 +98,8 @@ sphinx:
     # Notebook execution: fail the build on the first error.
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
+    # Markdown printed by a cell (tables built from the code) is parsed as MyST.
+    nb_render_markdown_format: myst
     # Figures: PNG only. If a notebook ever emits SVG as well, prefer the PNG.
     # (myst-nb: a lower number wins; the default puts SVG at 40, PNG at 50.)
     nb_mime_priority_overrides:
