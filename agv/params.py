@@ -21,6 +21,30 @@ from typing import Literal
 
 WheelInertia = Literal["report", "disc"]
 
+#: Symbol (LaTeX), unit and meaning of every parameter and derived quantity, by name.
+DESCRIPTIONS = {
+    "Mv": ("M_V", "kg", "chassis mass"),
+    "ma": ("m_A", "kg", "mass of one front wheel"),
+    "mp": ("m_P", "kg", "mass of the rear wheel"),
+    "Lv": ("L_V", "m", "vehicle length"),
+    "L": ("L", "m", "wheelbase"),
+    "d": ("d", "m", "half track"),
+    "f": ("f", "m", "front of the vehicle to the front axle"),
+    "ra": ("r_A", "m", "front wheel radius"),
+    "rp": ("r_P", "m", "rear wheel radius"),
+    "sa": ("s_A", "m", "front wheel width"),
+    "sp": ("s_P", "m", "rear wheel width"),
+    "l": ("l", "m", "centre of mass behind the front axle"),
+    "Iaz": ("I_{Az}", "kg m²", "front wheel, vertical axis"),
+    "Ipz": ("I_{Pz}", "kg m²", "rear wheel, vertical axis"),
+    "Iay": ("I_{Ay}", "kg m²", "front wheel, axle"),
+    "Ipy": ("I_{Py}", "kg m²", "rear wheel, axle"),
+    "Igz": ("I_{Gz}", "kg m²", "chassis, vertical axis"),
+    "a": ("a", "kg", "effective translating mass"),
+    "b": ("b", "kg m²", "half the yaw inertia about the front axle"),
+    "c": ("c", "kg m", "first moment of mass about the front axle"),
+}
+
 _POSITIVE_FIELDS = ("Mv", "ma", "mp", "Lv", "L", "d", "ra", "rp", "sa", "sp")
 _NONNEGATIVE_FIELDS = ("f",)
 

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from agv.params import VehicleParams
+from agv.params import DESCRIPTIONS, VehicleParams
 
 
 def test_defaults_are_the_reports_forklift():
@@ -91,3 +91,11 @@ def test_geometry_that_does_not_fit_is_rejected():
 def test_unknown_inertia_convention_is_rejected():
     with pytest.raises(ValueError, match="wheel_inertia"):
         VehicleParams(wheel_inertia="hoop")  # type: ignore[arg-type]
+
+
+def test_every_parameter_and_derived_quantity_is_described():
+    p = VehicleParams()
+    names = {f.name for f in dataclasses.fields(p)} - {"wheel_inertia"}
+    names |= {"l", "Iaz", "Ipz", "Iay", "Ipy", "Igz", "a", "b", "c"}
+    assert set(DESCRIPTIONS) == names
+    assert all(getattr(p, name) > 0 for name in DESCRIPTIONS)
