@@ -1,0 +1,198 @@
+"""What a run does: reversals of the motion, top speed, and the closed-form straight line.
+
+The functions here read a :class:`agv.simulation.Run` (or plain arrays) and return numbers
+that the book quotes: when the signed forward speed ``rp phi_dot cos(psi)`` changes sign,
+how fast the vehicle goes, where it ends. :func:`straight_line_motion` is the exact
+solution the simulator is checked against when the vehicle does not steer.
+
+Crossings are located by linear interpolation between the two samples that straddle them,
+so their accuracy is that of the sampling grid's linear interpolant (on the 0.05 s filter
+grid, a few milliseconds for the smooth speeds of the report's cases).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from agv.params import VehicleParams
+from agv.simulation import Run
+
+
+def crossing_times(t: ArrayLike, signal: ArrayLike, level: float = 0.0) -> NDArray[np.float64]:
+    """Times at which ``signal`` crosses ``level``, from one side to the other.
+
+    A crossing is a pair of samples on opposite sides of ``level`` with only samples equal
+    to ``level`` (if any) between them. With none between, its time is interpolated
+    linearly; otherwise it is the time of the first sample equal to ``level``. Touching
+    ``level`` and turning back, or starting or ending on it, is not a crossing.
+
+    Parameters
+    ----------
+    t : array_like, shape (k,)
+        Increasing sample times, s.
+    signal : array_like, shape (k,)
+        Values at those times.
+    level : float
+        The level crossed.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m,)
+        The crossing times, increasing; empty if there is none.
+
+    Raises
+    ------
+    ValueError
+        If the shapes differ, ``t`` does not increase, or a value is not finite.
+    """
+    t = np.asarray(t, dtype=float)
+    offset = np.asarray(signal, dtype=float) - level
+    if t.ndim != 1 or offset.shape != t.shape:
+        raise ValueError(f"t and signal must be 1-D of equal length, got {t.shape}, {offset.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(offset))):
+        raise ValueError("t and signal must be finite")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("t must be strictly increasing")
+    off_level = np.flatnonzero(offset != 0)
+    before, after = off_level[:-1], off_level[1:]
+    changes = np.sign(offset[before]) != np.sign(offset[after])
+    before, after = before[changes], after[changes]
+    adjacent = after == before + 1
+    fraction = offset[before] / (offset[before] - offset[after])
+    interpolated = t[before] + fraction * (t[after] - t[before])
+    return np.where(adjacent, interpolated, t[np.minimum(before + 1, t.size - 1)])
+
+
+def reversal_times(
+    run_or_t: Run | ArrayLike, speed: ArrayLike | None = None
+) -> NDArray[np.float64]:
+    """Times at which the direction of travel reverses: sign changes of the signed speed.
+
+    Parameters
+    ----------
+    run_or_t : Run or array_like, shape (k,)
+        A run (its grid and :attr:`Run.speed` are used), or sample times, s.
+    speed : array_like, shape (k,), optional
+        Signed forward speed at those times, m/s; required with times, not with a run.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m,)
+        Reversal times, s; see :func:`crossing_times`. A vehicle starting from rest and
+        driving off in either direction has not reversed.
+    """
+    if isinstance(run_or_t, Run):
+        if speed is not None:
+            raise ValueError("speed must not be given with a run")
+        return crossing_times(run_or_t.t, run_or_t.speed)
+    if speed is None:
+        raise ValueError("speed is required when times are given")
+    return crossing_times(run_or_t, speed)
+
+
+def first_reversal(run: Run) -> float | None:
+    """The first reversal time of ``run``, s, or ``None`` if the motion never reverses."""
+    times = reversal_times(run)
+    return float(times[0]) if times.size else None
+
+
+def top_speed(run: Run) -> tuple[float, float]:
+    """The largest absolute signed speed of ``run`` and when it is reached.
+
+    Returns
+    -------
+    time : float
+        When ``|speed|`` is largest (the first such sample), s.
+    speed : float
+        The signed speed there, m/s: negative if the fastest motion is backwards.
+    """
+    index = int(np.argmax(np.abs(run.speed)))
+    return float(run.t[index]), float(run.speed[index])
+
+
+@dataclass(frozen=True)
+class MotionSummary:
+    """The facts of one run that the book compares with the report's claims.
+
+    Attributes
+    ----------
+    first_reversal : float or None
+        First sign change of the signed speed, s (see :func:`reversal_times`).
+    reversals : int
+        How many times the signed speed changes sign.
+    top_speed_time, top_speed : float
+        See :func:`top_speed`; s, m/s.
+    end : tuple of float
+        Final ``(x, y)`` of the front axle midpoint, m.
+    psi_min, psi_max : float
+        Range of the steering angle, rad.
+    psi_quarter_turn : float or None
+        First time ``|psi|`` passes pi/2 (the rear wheel across the vehicle), s.
+    phi_dot_reverses : bool
+        Whether the wheel's spin rate ``phi_dot`` changes sign.
+    """
+
+    first_reversal: float | None
+    reversals: int
+    top_speed_time: float
+    top_speed: float
+    end: tuple[float, float]
+    psi_min: float
+    psi_max: float
+    psi_quarter_turn: float | None
+    phi_dot_reverses: bool
+
+
+def summarize(run: Run) -> MotionSummary:
+    """The :class:`MotionSummary` of ``run``."""
+    reversals = reversal_times(run)
+    psi = run.x[:, 3]
+    quarter_turns = crossing_times(run.t, np.abs(psi), np.pi / 2)
+    top_time, top = top_speed(run)
+    return MotionSummary(
+        first_reversal=first_reversal(run),
+        reversals=int(reversals.size),
+        top_speed_time=top_time,
+        top_speed=top,
+        end=(float(run.x[-1, 0]), float(run.x[-1, 1])),
+        psi_min=float(psi.min()),
+        psi_max=float(psi.max()),
+        psi_quarter_turn=float(quarter_turns[0]) if quarter_turns.size else None,
+        phi_dot_reverses=bool(crossing_times(run.t, run.x[:, 5]).size),
+    )
+
+
+def straight_line_motion(
+    t: ArrayLike, tau_phi: float, params: VehicleParams | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact motion from rest at the origin with ``psi = 0`` and a constant drive torque.
+
+    With ``psi = psi_dot = 0`` and no steering torque the drive equation reduces to
+    ``(a rp^2 + Ipy) phi_ddot = tau_phi`` and the kinematics to ``x' = rp phi_dot``, so
+
+    ``phi_dot(t) = tau_phi t / (a rp^2 + Ipy)``, ``x(t) = rp tau_phi t^2 / (2 (a rp^2 + Ipy))``.
+
+    Parameters
+    ----------
+    t : array_like
+        Times since the start, s.
+    tau_phi : float
+        Drive torque, N m.
+    params : VehicleParams, optional
+        The vehicle; the report's forklift by default.
+
+    Returns
+    -------
+    x : numpy.ndarray
+        Position of the front axle midpoint along the heading, m, shaped like ``t``.
+    phi_dot : numpy.ndarray
+        Spin rate of the rear wheel, rad/s, shaped like ``t``.
+    """
+    params = VehicleParams() if params is None else params
+    t = np.asarray(t, dtype=float)
+    inertia = params.a * params.rp**2 + params.Ipy
+    phi_dot = tau_phi * t / inertia
+    return params.rp * tau_phi * t**2 / (2 * inertia), phi_dot
