@@ -21,6 +21,7 @@ _MODULES = (
     "scenario",
     "simulation",
     "symbolic",
+    "unscented",
 )
 _NAMES = {
     "VehicleParams": "params",
