@@ -1,0 +1,181 @@
+"""Variations on a scenario: without input noise, with scaled or grid-held inputs, exact sensors.
+
+The case study's trajectory is very sensitive to its steering input. The functions here
+build the variants of a :class:`agv.scenario.Scenario` that show how much: the same case
+without input noise (so that a change of the input is seen alone), with the steering
+torque scaled, or with the nominal inputs held over each filter step as the filters hold
+them; :func:`steering_sweep` runs a family of scaled cases and collects their end points.
+:func:`sensor_truth` gives the noise-free sensor readings of a run, for measuring the
+sensor noise that the run actually drew.
+
+Each variant is a new frozen scenario made with :func:`dataclasses.replace`; nothing here
+changes the scenario it is given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from agv.measurements import Measurements
+from agv.scenario import InputProfile, Scenario
+from agv.simulation import Run, Variant, simulate
+
+#: Sensor variance of :func:`exact_sensors`: the smallest positive normal float, so that the
+#: noise it adds (its square root, about 1e-154, times a standard normal draw) vanishes
+#: next to any reading that is not exactly zero.
+EXACT_VARIANCE = float(np.finfo(float).tiny)
+
+
+def without_input_noise(scenario: Scenario) -> Scenario:
+    """The scenario with zero input noise: the nominal torques are applied exactly."""
+    return dataclasses.replace(scenario, input_noise_cov=np.zeros((2, 2)))
+
+
+def with_steering_scaled(scenario: Scenario, factor: float) -> Scenario:
+    """The scenario with every steering torque ``tau_psi`` multiplied by ``factor``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The case to vary; its drive torque, noise and sensors are kept.
+    factor : float
+        Scale of the steering torque: 1.01 makes every pulse 1 % stronger.
+
+    Returns
+    -------
+    Scenario
+    """
+    inputs = scenario.inputs
+    values = np.array(inputs.values)
+    values[:, 1] *= float(factor)
+    return dataclasses.replace(scenario, inputs=InputProfile(inputs.breakpoints, values))
+
+
+def with_inputs_held(scenario: Scenario) -> Scenario:
+    """The scenario with its nominal inputs sampled at each filter step's start and held.
+
+    These are the torques the filters assume (:attr:`agv.simulation.Run.u_nominal`): a
+    profile edge inside a step moves to the next grid point, so the report's steering
+    pulse on [0.58, 1.84) s becomes a pulse on [0.60, 1.85) s on the 0.05 s grid.
+
+    Returns
+    -------
+    Scenario
+        Its inputs change value only at grid points.
+    """
+    starts = scenario.grid[:-1]
+    held = InputProfile(starts, scenario.inputs(starts))
+    return dataclasses.replace(scenario, inputs=held)
+
+
+def exact_sensors(scenario: Scenario) -> Scenario:
+    """The scenario with the sensors' noise variance reduced to :data:`EXACT_VARIANCE`.
+
+    Sensors keep their names and periods; only their noise (practically) vanishes. The
+    truth of a run does not depend on the sensors, so the same seed gives the same truth.
+    """
+    sensors = tuple(
+        dataclasses.replace(sensor, variance=EXACT_VARIANCE) for sensor in scenario.sensors
+    )
+    return dataclasses.replace(scenario, sensors=sensors)
+
+
+def sensor_truth(run: Run) -> Measurements:
+    """The noise-free readings of every sensor of ``run``, at its own sample times.
+
+    The run is simulated again from the same seed, with the same equations and solver,
+    with :func:`exact_sensors`; its truth is the same bit for bit, and its samples are the
+    exact sensor values (to about 1e-154). ``run.measurements`` minus these is the
+    measurement noise the run drew.
+
+    Parameters
+    ----------
+    run : Run
+        A simulated run.
+
+    Returns
+    -------
+    Measurements
+        Same times and sensors as ``run.measurements``.
+    """
+    twin = simulate(
+        exact_sensors(run.scenario),
+        run.seed,
+        variant=run.variant,
+        rtol=run.rtol,
+        atol=run.atol,
+        method=run.method,
+    )
+    return twin.measurements
+
+
+@dataclass(frozen=True, eq=False)
+class SteeringSweep:
+    """End points of a scenario run without input noise with its steering torque scaled.
+
+    Attributes
+    ----------
+    factors : numpy.ndarray, shape (n,)
+        The scale factors of the steering torque.
+    end_points : numpy.ndarray, shape (n, 2)
+        Final ``(x, y)`` of the front axle midpoint for each factor, m.
+    reference : numpy.ndarray, shape (2,)
+        Final ``(x, y)`` with the steering as given (factor 1), m.
+    """
+
+    factors: NDArray[np.float64]
+    end_points: NDArray[np.float64]
+    reference: NDArray[np.float64]
+
+    @property
+    def percent(self) -> NDArray[np.float64]:
+        """Change of the steering torque, ``100 (factor - 1)``, %."""
+        return 100.0 * (self.factors - 1.0)
+
+    @property
+    def distance(self) -> NDArray[np.float64]:
+        """Distance of each end point from :attr:`reference`, m, shape (n,)."""
+        return np.linalg.norm(self.end_points - self.reference, axis=-1)
+
+
+def steering_sweep(
+    scenario: Scenario,
+    factors: ArrayLike | Sequence[float],
+    *,
+    variant: Variant = "derived",
+) -> SteeringSweep:
+    """Run ``scenario`` without input noise for each scale of its steering torque.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The case; its input noise is removed (:func:`without_input_noise`), so each run is
+        deterministic and differs from the reference by the input change alone.
+    factors : array_like, shape (n,)
+        Scale factors of the steering torque (:func:`with_steering_scaled`).
+    variant : {"derived", "report"}
+        Equations of motion.
+
+    Returns
+    -------
+    SteeringSweep
+    """
+    factors = np.asarray(factors, dtype=float)
+    if factors.ndim != 1 or not np.all(np.isfinite(factors)):
+        raise ValueError("factors must be a 1-D array of finite numbers")
+    noiseless = without_input_noise(scenario)
+
+    def end_point(case: Scenario) -> NDArray[np.float64]:
+        return simulate(case, 0, variant=variant).x[-1, :2]
+
+    end_points = [end_point(with_steering_scaled(noiseless, factor)) for factor in factors]
+    return SteeringSweep(
+        factors=factors,
+        end_points=np.reshape(end_points, (factors.size, 2)),
+        reference=end_point(noiseless),
+    )
