@@ -103,6 +103,18 @@ def new_figure(
     return figure, axes
 
 
+def glue_figure(name: str, figure: Figure) -> None:
+    """Glue a figure for a ``{glue:figure}`` directive, and close it.
+
+    Closing keeps the inline backend from showing the figure a second time, as the
+    cell's own output.
+    """
+    from myst_nb import glue
+
+    glue(name, figure, display=False)
+    plt.close(figure)
+
+
 def vehicle_outline(params: VehicleParams, state: ArrayLike) -> dict[str, np.ndarray]:
     """Corners of the chassis and of the rear wheel at one pose, in the fixed frame.
 
