@@ -116,26 +116,39 @@ def sensor_truth(run: Run) -> Measurements:
 
 @dataclass(frozen=True, eq=False)
 class SteeringSweep:
-    """End points of a scenario run without input noise with its steering torque scaled.
+    """Runs of a scenario without input noise, with its steering torque scaled.
 
     Attributes
     ----------
     factors : numpy.ndarray, shape (n,)
         The scale factors of the steering torque.
-    end_points : numpy.ndarray, shape (n, 2)
-        Final ``(x, y)`` of the front axle midpoint for each factor, m.
-    reference : numpy.ndarray, shape (2,)
-        Final ``(x, y)`` with the steering as given (factor 1), m.
+    t : numpy.ndarray, shape (k,)
+        The filter grid, s.
+    states : numpy.ndarray, shape (n, k, 6)
+        True states on the grid for each factor.
+    reference_states : numpy.ndarray, shape (k, 6)
+        True states on the grid with the steering as given (factor 1).
     """
 
     factors: NDArray[np.float64]
-    end_points: NDArray[np.float64]
-    reference: NDArray[np.float64]
+    t: NDArray[np.float64]
+    states: NDArray[np.float64]
+    reference_states: NDArray[np.float64]
 
     @property
     def percent(self) -> NDArray[np.float64]:
         """Change of the steering torque, ``100 (factor - 1)``, %."""
         return 100.0 * (self.factors - 1.0)
+
+    @property
+    def end_points(self) -> NDArray[np.float64]:
+        """Final ``(x, y)`` of the front axle midpoint for each factor, m, shape (n, 2)."""
+        return self.states[:, -1, :2]
+
+    @property
+    def reference(self) -> NDArray[np.float64]:
+        """Final ``(x, y)`` with the steering as given, m, shape (2,)."""
+        return self.reference_states[-1, :2]
 
     @property
     def distance(self) -> NDArray[np.float64]:
@@ -169,13 +182,14 @@ def steering_sweep(
     if factors.ndim != 1 or not np.all(np.isfinite(factors)):
         raise ValueError("factors must be a 1-D array of finite numbers")
     noiseless = without_input_noise(scenario)
-
-    def end_point(case: Scenario) -> NDArray[np.float64]:
-        return simulate(case, 0, variant=variant).x[-1, :2]
-
-    end_points = [end_point(with_steering_scaled(noiseless, factor)) for factor in factors]
+    reference = simulate(noiseless, 0, variant=variant)
+    states = [
+        simulate(with_steering_scaled(noiseless, factor), 0, variant=variant).x
+        for factor in factors
+    ]
     return SteeringSweep(
         factors=factors,
-        end_points=np.reshape(end_points, (factors.size, 2)),
-        reference=end_point(noiseless),
+        t=reference.t,
+        states=np.reshape(states, (factors.size, *reference.x.shape)),
+        reference_states=reference.x,
     )

@@ -94,6 +94,8 @@ def test_steering_sweep_end_points():
     sweep = experiments.steering_sweep(case, [1.0, 0.0, 1.05])
     reference = simulate(experiments.without_input_noise(case), 0).x[-1, :2]
     np.testing.assert_array_equal(sweep.reference, reference)
+    np.testing.assert_array_equal(sweep.states[0], sweep.reference_states)
+    assert sweep.states.shape == (3, sweep.t.size, 6)
     np.testing.assert_allclose(sweep.percent, [0.0, -100.0, 5.0])
     assert sweep.distance[0] == 0
     x_straight, _ = straight_line_motion(case.duration, 10.0, case.params)
