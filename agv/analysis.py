@@ -2,8 +2,11 @@
 
 The functions here read a :class:`agv.simulation.Run` (or plain arrays) and return numbers
 that the book quotes: when the signed forward speed ``rp phi_dot cos(psi)`` changes sign,
-how fast the vehicle goes, where it ends. :func:`straight_line_motion` is the exact
-solution the simulator is checked against when the vehicle does not steer.
+how fast the vehicle goes, where it ends. Two exact results check the simulator:
+:func:`straight_line_motion`, the motion when the vehicle does not steer, and the steering
+equation's first integral, ``Ipz (theta_dot + psi_dot) = int tau_psi dt`` (the rear wheel's
+yaw rate in space changes only under the steering torque), from :func:`wheel_yaw_rate` and
+:func:`input_impulse`.
 
 Crossings are located by linear interpolation between the two samples that straddle them,
 so their accuracy is that of the sampling grid's linear interpolant (on the 0.05 s filter
@@ -17,7 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from agv import model
 from agv.params import VehicleParams
+from agv.scenario import InputProfile
 from agv.simulation import Run
 
 
@@ -196,3 +201,37 @@ def straight_line_motion(
     inertia = params.a * params.rp**2 + params.Ipy
     phi_dot = tau_phi * t / inertia
     return params.rp * tau_phi * t**2 / (2 * inertia), phi_dot
+
+
+def wheel_yaw_rate(run: Run) -> NDArray[np.float64]:
+    """Yaw rate of the rear wheel in the fixed frame, ``theta_dot + psi_dot``, rad/s.
+
+    The steering equation of motion is ``tau_psi = Ipz d/dt (theta_dot + psi_dot)``, so
+    this rate is ``input_impulse(...)[..., 1] / Ipz`` for a run that starts at rest.
+    """
+    theta_dot = model.continuous_dynamics(run.x, np.zeros(2), run.scenario.params, run.variant)
+    return theta_dot[:, 2] + run.x[:, 4]
+
+
+def input_impulse(inputs: InputProfile, t: ArrayLike) -> NDArray[np.float64]:
+    """Integrals of the nominal torques from 0 to ``t``, exact for the piecewise profile.
+
+    Parameters
+    ----------
+    inputs : InputProfile
+        The nominal torques.
+    t : array_like
+        Upper limits of integration, s, non-negative.
+
+    Returns
+    -------
+    numpy.ndarray, shape (*t.shape, 2)
+        ``(int tau_phi dt, int tau_psi dt)``, N m s.
+    """
+    t = np.asarray(t, dtype=float)
+    if np.any(t < 0) or not np.all(np.isfinite(t)):
+        raise ValueError("t must be finite and non-negative")
+    starts = inputs.breakpoints
+    ends = np.append(starts[1:], np.inf)
+    overlap = np.clip(np.minimum(t[..., None], ends) - starts, 0.0, None)
+    return overlap @ inputs.values

@@ -5,7 +5,7 @@ import pytest
 
 from agv import analysis
 from agv.params import VehicleParams
-from agv.scenario import case_study, validation_cases
+from agv.scenario import InputProfile, case_study, validation_cases
 from agv.simulation import simulate
 
 
@@ -124,3 +124,24 @@ def test_simulator_matches_the_straight_line(runs):
     np.testing.assert_allclose(run.x[:, 0], x, rtol=0, atol=1e-7)
     np.testing.assert_allclose(run.x[:, 5], phi_dot, rtol=0, atol=1e-8)
     np.testing.assert_array_equal(run.x[:, 1:5], 0.0)
+
+
+def test_input_impulse_of_pulses():
+    inputs = InputProfile.pulses(2.0, ((1.0, 3.0, 0.5), (2.0, 4.0, -1.0)))
+    t = np.array([0.0, 1.0, 2.5, 3.5, 10.0])
+    expected_psi = [0.0, 0.0, 0.75 - 0.5, 1.0 - 1.5, 1.0 - 2.0]
+    np.testing.assert_allclose(analysis.input_impulse(inputs, t), np.c_[2.0 * t, expected_psi])
+    assert analysis.input_impulse(inputs, 2.5).shape == (2,)
+    with pytest.raises(ValueError):
+        analysis.input_impulse(inputs, -1.0)
+
+
+@pytest.mark.parametrize("variant", ["derived", "report"])
+@pytest.mark.parametrize("case", [1, 2])
+def test_wheel_yaw_rate_is_the_steering_impulse(case, variant):
+    """The first integral of the steering equation, along the simulated truth."""
+    scenario = validation_cases()[case]
+    run = simulate(scenario, 0, variant=variant)
+    expected = analysis.input_impulse(scenario.inputs, run.t)[:, 1] / scenario.params.Ipz
+    np.testing.assert_allclose(analysis.wheel_yaw_rate(run), expected, rtol=0, atol=1e-7)
+    assert np.ptp(expected) > 0.2
