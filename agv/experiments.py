@@ -6,7 +6,8 @@ without input noise (so that a change of the input is seen alone), with the stee
 torque scaled, or with the nominal inputs held over each filter step as the filters hold
 them; :func:`steering_sweep` runs a family of scaled cases and collects their end points.
 :func:`sensor_truth` gives the noise-free sensor readings of a run, for measuring the
-sensor noise that the run actually drew.
+sensor noise that the run actually drew, and :func:`applied_inputs` the torques its truth
+felt.
 
 Each variant is a new frozen scenario made with :func:`dataclasses.replace`; nothing here
 changes the scenario it is given.
@@ -112,6 +113,26 @@ def sensor_truth(run: Run) -> Measurements:
         method=run.method,
     )
     return twin.measurements
+
+
+def applied_inputs(run: Run) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The torques the truth of ``run`` felt, piece by piece.
+
+    The nominal profile with its exact edges plus the input noise held over each filter
+    step: :attr:`agv.simulation.Run.u_applied` except on the steps that a profile edge
+    cuts in two.
+
+    Returns
+    -------
+    edges : numpy.ndarray, shape (n + 1,)
+        The filter grid and the profile's edges, merged, s.
+    inputs : numpy.ndarray, shape (n, 2)
+        ``(tau_phi, tau_psi)`` on ``[edges[i], edges[i + 1])``, N m.
+    """
+    scenario = run.scenario
+    edges = np.union1d(run.t, scenario.inputs.edges(run.t[-1]))
+    step = np.searchsorted(run.t, edges[:-1], side="right") - 1
+    return edges, scenario.inputs(edges[:-1]) + run.input_noise[step]
 
 
 @dataclass(frozen=True, eq=False)

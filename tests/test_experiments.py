@@ -61,6 +61,17 @@ def test_holding_changes_the_truth_once_then_nothing():
     np.testing.assert_array_equal(simulate(twice, 0).x, simulate(held, 0).x)
 
 
+def test_applied_inputs_split_the_steps_at_the_pulse_edges():
+    run = simulate(_short_case(), 5)
+    edges, inputs = experiments.applied_inputs(run)
+    assert edges.size == run.t.size + 2 and {0.58, 1.84} <= set(edges.tolist())
+    whole = np.isin(edges[:-1], run.t) & np.isin(edges[1:], run.t)
+    steps = np.searchsorted(run.t, edges[:-1][whole])
+    np.testing.assert_array_equal(inputs[whole], run.u_applied[steps])
+    inside = np.flatnonzero(np.isin(edges, [0.58, 1.84]))
+    np.testing.assert_allclose(inputs[inside, 1] - inputs[inside - 1, 1], [0.05, -0.05])
+
+
 @pytest.fixture(scope="module")
 def run_and_truth():
     run = simulate(_short_case(6.0), 3)
