@@ -187,6 +187,62 @@ def draw_vehicle(
     return ax
 
 
+def draw_vehicle_diagram(ax: Axes, params: VehicleParams, state: ArrayLike) -> Axes:
+    """The vehicle at one pose with its coordinates and dimensions marked.
+
+    Marks the front axle midpoint ``(x, y)``, the heading ``theta``, the steering angle
+    ``psi`` of the rear wheel, the centre of mass ``G`` a distance ``l`` behind the front
+    axle, the wheelbase ``L`` and the half track ``d``.
+    """
+    state = np.asarray(state, dtype=float)
+    x, y, theta, psi = state[:4]
+    along = np.array([np.cos(theta), np.sin(theta)])
+    left = np.array([-np.sin(theta), np.cos(theta)])
+    origin = np.array([x, y])
+    hub = origin - params.L * along
+    centre = origin - params.l * along
+    draw_vehicle(ax, params, state, heading_length=0.0)
+    muted = COLORS["vehicle"]
+    # Body axis through the rear hub and ahead of the front axle, with the heading arrow.
+    axis = np.stack([hub - 0.3 * along, origin + 1.2 * along])
+    ax.plot(axis[:, 0], axis[:, 1], color=muted, ls=":", lw=0.8)
+    ax.annotate("", xy=origin + 1.1 * along, xytext=origin,
+                arrowprops={"arrowstyle": "->", "color": COLORS["derived"], "lw": 1.5})  # fmt: skip
+    ax.plot([x, x + 1.2], [y, y], color=muted, ls="--", lw=0.8)
+    arc = np.linspace(0.0, theta, 30)
+    ax.plot(x + 0.8 * np.cos(arc), y + 0.8 * np.sin(arc), color=COLORS["derived"], lw=1.0)
+    ax.text(x + 0.9 * np.cos(theta / 2), y + 0.9 * np.sin(theta / 2), r"$\theta$",
+            color=COLORS["derived"])  # fmt: skip
+    # Steering: the rear wheel's direction against the body axis.
+    wheel = np.array([np.cos(theta + psi), np.sin(theta + psi)])
+    ax.annotate("", xy=hub + 0.7 * wheel, xytext=hub,
+                arrowprops={"arrowstyle": "->", "color": COLORS["report"], "lw": 1.5})  # fmt: skip
+    arc = theta + np.linspace(0.0, psi, 30)
+    ax.plot(hub[0] + 0.5 * np.cos(arc), hub[1] + 0.5 * np.sin(arc), color=COLORS["report"])
+    label = hub + 0.8 * np.array([np.cos(theta + psi / 2), np.sin(theta + psi / 2)])
+    ax.text(*label, r"$\psi$", color=COLORS["report"], ha="center", va="center")
+    # Points and dimensions; dimension lines run outside the chassis, on its right.
+    for point, name, place in ((origin, r"$(x, y)$", -0.2 * left), (centre, r"$G$", -0.15 * left)):
+        ax.plot(*point, "o", color=COLORS["truth"], ms=4)
+        ax.text(*(point + place), name, color=COLORS["truth"], ha="center", va="center")
+    ax.plot(*hub, "o", color=COLORS["report"], ms=4)
+    for start, end, name, shift in (
+        (origin, hub, r"$L$", -(params.d + 0.4)),
+        (origin, centre, r"$l$", -(params.d + 0.2)),
+        (origin, origin + params.d * left, r"$d$", 0.0),
+    ):
+        a, b = start + shift * left, end + shift * left
+        ax.annotate("", xy=b, xytext=a, arrowprops={"arrowstyle": "<->", "color": muted, "lw": 0.8})
+        place = (a + b) / 2 + (0.12 * along if shift == 0 else -0.1 * left)
+        ax.text(*place, name, color=muted, ha="center", va="center")
+        ax.update_datalim([a, b, place])
+    ax.autoscale_view()
+    ax.set_xlabel(r"$x$ [m]")
+    ax.set_ylabel(r"$y$ [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    return ax
+
+
 def plot_path(
     ax: Axes,
     states: ArrayLike,
@@ -243,4 +299,106 @@ def plot_states(
         ax.set_ylabel(STATE_LABELS[index])
     for ax in np.asarray(axes)[-1].ravel():
         ax.set_xlabel("time [s]")
+    return axes
+
+
+# --- 03-case-study figures ---
+
+
+def plot_inputs(
+    axes: np.ndarray,
+    edges: ArrayLike,
+    inputs: ArrayLike,
+    *,
+    label: str | None = None,
+    color: str = COLORS["nominal"],
+    linestyle: str = "-",
+    linewidth: float | None = None,
+) -> np.ndarray:
+    """The two torques, each held from one edge to the next, on two axes.
+
+    Parameters
+    ----------
+    axes : array of two Axes
+        For ``tau_phi`` and ``tau_psi``.
+    edges : array_like, shape (n + 1,)
+        Times where the held values change, s: ``inputs[i]`` holds on
+        ``[edges[i], edges[i + 1])``.
+    inputs : array_like, shape (n, 2)
+        The torques ``(tau_phi, tau_psi)``, N m.
+    label, color, linestyle, linewidth
+        For the lines.
+    """
+    flat = np.asarray(axes).ravel()
+    if flat.size != 2:
+        raise ValueError(f"axes must hold two axes, got {flat.size}")
+    inputs = np.asarray(inputs, dtype=float)
+    for index, ax in enumerate(flat):
+        ax.stairs(inputs[:, index], edges, color=color, ls=linestyle, lw=linewidth, label=label)
+        ax.set_ylabel(INPUT_LABELS[index])
+        ax.set_xlabel("time [s]")
+    return axes
+
+
+def plot_samples(
+    ax: Axes,
+    times: ArrayLike,
+    values: ArrayLike,
+    *,
+    label: str | None = None,
+    color: str = COLORS["measurement"],
+    size: float = 2.5,
+) -> Axes:
+    """Sensor samples as dots, against time."""
+    ax.plot(times, values, ls="none", marker="o", ms=size, mew=0, color=color, label=label)
+    ax.set_xlabel("time [s]")
+    return ax
+
+
+def plot_steering_sweep(
+    axes: np.ndarray,
+    percent: ArrayLike,
+    states: ArrayLike,
+    reference_states: ArrayLike,
+    *,
+    cmap: str = "coolwarm",
+) -> np.ndarray:
+    """Paths and end points of runs with a scaled steering input, and how far they end.
+
+    Left: the path of every run coloured by its change of the steering input (with a colour
+    bar), the reference path in the truth's colour, each end point a dot. Right: the
+    distance of each end point from the reference's against the change.
+
+    Parameters
+    ----------
+    axes : array of two Axes
+        The plane and the distance plot.
+    percent : array_like, shape (n,)
+        Change of the steering input of each run, %.
+    states : array_like, shape (n, k, 6)
+        States of each run.
+    reference_states : array_like, shape (k, 6)
+        States of the reference run (no change).
+    cmap : str
+        Colour map of the change.
+    """
+    plane, distance_ax = np.asarray(axes).ravel()
+    percent = np.asarray(percent, dtype=float)
+    states = np.asarray(states, dtype=float)
+    reference_states = np.asarray(reference_states, dtype=float)
+    limit = float(np.max(np.abs(percent))) or 1.0
+    mappable = mpl.cm.ScalarMappable(mpl.colors.Normalize(-limit, limit), cmap)
+    for change, path in zip(percent, states, strict=True):
+        color = mappable.to_rgba(change)
+        plane.plot(path[:, 0], path[:, 1], color=color, lw=0.7)
+        plane.plot(*path[-1, :2], ls="none", marker="o", ms=3.5, color=color)
+    plot_path(plane, reference_states, label="no change", color=COLORS["truth"])
+    plane.plot(*reference_states[-1, :2], ls="none", marker="o", ms=5, color=COLORS["truth"])
+    plane.figure.colorbar(mappable, ax=plane, label="change of the steering input [%]")
+    ends = states[:, -1, :2]
+    distance = np.linalg.norm(ends - reference_states[-1, :2], axis=-1)
+    order = np.argsort(percent)
+    distance_ax.plot(percent[order], distance[order], color=COLORS["derived"], marker="o", ms=3)
+    distance_ax.set_xlabel("change of the steering input [%]")
+    distance_ax.set_ylabel("end point moved by [m]")
     return axes
