@@ -7,6 +7,7 @@
 #                             execute one chapter; full outputs land in _build/executed/
 #   make outputs [NB=...]     re-execute notebooks and store them stripped (what git keeps)
 #   make lint                 ruff, and stored notebooks are stripped and PNG-only
+#   make readme-figure        redraw docs/figures/trajectory.png, the README's figure
 #   make clean                remove _build and caches (keeps .venv); distclean also .venv
 
 SHELL := /bin/bash
@@ -33,7 +34,7 @@ NBVAL_FLAGS := --nbval-lax --nbval-current-env --nbval-cell-timeout=600 \
 	--nbval-sanitize-with tools/nbval_sanitize.cfg -p no:cacheprovider
 
 .PHONY: help venv test test-unit test-notebooks book check-offline chapter outputs \
-	lint format clean distclean
+	lint format readme-figure clean distclean
 
 help:
 	@sed -n '1,/^$$/p' Makefile | sed -n 's/^# \{0,1\}//p'
@@ -80,6 +81,9 @@ lint: $(STAMP)
 format: $(STAMP)
 	$(BIN)/ruff format $(PY_DIRS)
 	$(BIN)/ruff check --fix $(PY_DIRS)
+
+readme-figure: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python tools/readme_figure.py
 
 clean:
 	rm -rf $(BUILD) .pytest_cache .ruff_cache .jupyter_cache
