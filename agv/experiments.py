@@ -4,8 +4,7 @@ The case study's trajectory is very sensitive to its steering input. The functio
 build the variants of a :class:`agv.scenario.Scenario` that show how much: the same case
 without input noise (so that a change of the input is seen alone), with the steering
 torque scaled, or with the nominal inputs held over each filter step as the filters hold
-them; :func:`steering_sweep` runs a family of scaled cases and collects their end points,
-and :func:`steering_impulse` gives the quantity that mostly decides where they end.
+them; :func:`steering_sweep` runs a family of scaled cases and collects their end points.
 :func:`sensor_truth` gives the noise-free sensor readings of a run, for measuring the
 sensor noise that the run actually drew, and :func:`applied_inputs` the torques its truth
 felt.
@@ -73,18 +72,6 @@ def with_inputs_held(scenario: Scenario) -> Scenario:
     starts = scenario.grid[:-1]
     held = InputProfile(starts, scenario.inputs(starts))
     return dataclasses.replace(scenario, inputs=held)
-
-
-def steering_impulse(scenario: Scenario) -> float:
-    """The impulse of the nominal steering torque over the run, ``int tau_psi dt``, N m s.
-
-    The ``tau_psi`` equation of motion reads ``Ipz (psi_ddot + theta_ddot) = tau_psi``, so
-    the impulse divided by ``Ipz`` is the rear wheel's yaw rate in the fixed frame,
-    ``theta_dot + psi_dot``, once the steering torque is back to zero.
-    """
-    inputs = scenario.inputs
-    edges = np.append(inputs.edges(scenario.duration), scenario.duration)
-    return float(np.sum(inputs.values[: edges.size - 1, 1] * np.diff(edges)))
 
 
 def exact_sensors(scenario: Scenario) -> Scenario:

@@ -310,31 +310,42 @@ def plot_inputs(
     edges: ArrayLike,
     inputs: ArrayLike,
     *,
+    components: Sequence[int] = (0, 1),
     label: str | None = None,
     color: str = COLORS["nominal"],
     linestyle: str = "-",
     linewidth: float | None = None,
 ) -> np.ndarray:
-    """The two torques, each held from one edge to the next, on two axes.
+    """Torques held from one edge to the next, one component per axes.
 
     Parameters
     ----------
-    axes : array of two Axes
-        For ``tau_phi`` and ``tau_psi``.
+    axes : array of Axes
+        One per entry of ``components``.
     edges : array_like, shape (n + 1,)
         Times where the held values change, s: ``inputs[i]`` holds on
         ``[edges[i], edges[i + 1])``.
     inputs : array_like, shape (n, 2)
         The torques ``(tau_phi, tau_psi)``, N m.
+    components : sequence of int
+        Which torque each axes shows: 0 for ``tau_phi``, 1 for ``tau_psi``.
     label, color, linestyle, linewidth
         For the lines.
     """
     flat = np.asarray(axes).ravel()
-    if flat.size != 2:
-        raise ValueError(f"axes must hold two axes, got {flat.size}")
+    if flat.size != len(components):
+        raise ValueError(f"axes must hold {len(components)} axes, got {flat.size}")
     inputs = np.asarray(inputs, dtype=float)
-    for index, ax in enumerate(flat):
-        ax.stairs(inputs[:, index], edges, color=color, ls=linestyle, lw=linewidth, label=label)
+    for index, ax in zip(components, flat, strict=True):
+        ax.stairs(
+            inputs[:, index],
+            edges,
+            baseline=None,
+            color=color,
+            ls=linestyle,
+            lw=linewidth,
+            label=label,
+        )
         ax.set_ylabel(INPUT_LABELS[index])
         ax.set_xlabel("time [s]")
     return axes

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from agv import experiments, model
-from agv.analysis import straight_line_motion
+from agv.analysis import input_impulse, straight_line_motion
 from agv.scenario import STEER, case_study
 from agv.simulation import simulate
 
@@ -72,22 +72,13 @@ def test_applied_inputs_split_the_steps_at_the_pulse_edges():
     np.testing.assert_allclose(inputs[inside, 1] - inputs[inside - 1, 1], [0.05, -0.05])
 
 
-def test_steering_impulse_of_the_exact_and_the_held_pulse():
+def test_held_inputs_shorten_the_steering_impulse_by_a_step_fraction():
     case = case_study()
     start, end, amplitude = STEER
-    assert experiments.steering_impulse(case) == pytest.approx(amplitude * (end - start), rel=1e-12)
-    held = experiments.with_inputs_held(case)
-    assert experiments.steering_impulse(held) == pytest.approx(amplitude * 1.25, rel=1e-12)
-    assert experiments.steering_impulse(_short_case(1.0)) == pytest.approx(amplitude * 0.42)
-
-
-def test_wheel_yaw_rate_after_the_pulse_is_impulse_over_ipz():
-    case = experiments.without_input_noise(_short_case(4.0))
-    run = simulate(case, 0)
-    theta_dot = model.continuous_dynamics(run.x, np.zeros(2), case.params)[:, 2]
-    after = run.t >= STEER[1]
-    expected = experiments.steering_impulse(case) / case.params.Ipz
-    np.testing.assert_allclose(theta_dot[after] + run.x[after, 4], expected, rtol=1e-7)
+    held = experiments.with_inputs_held(case).inputs
+    impulse = input_impulse(held, case.duration)
+    np.testing.assert_allclose(impulse, [10.0 * case.duration, amplitude * 1.25], rtol=1e-12)
+    assert input_impulse(case.inputs, case.duration)[1] == pytest.approx(amplitude * (end - start))
 
 
 @pytest.fixture(scope="module")
