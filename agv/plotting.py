@@ -403,7 +403,7 @@ def plot_steering_sweep(
         color = mappable.to_rgba(change)
         plane.plot(path[:, 0], path[:, 1], color=color, lw=0.7)
         plane.plot(*path[-1, :2], ls="none", marker="o", ms=3.5, color=color)
-    plot_path(plane, reference_states, label="no change", color=COLORS["truth"])
+    plot_path(plane, reference_states, label="nominal input", color=COLORS["truth"])
     plane.plot(*reference_states[-1, :2], ls="none", marker="o", ms=5, color=COLORS["truth"])
     plane.figure.colorbar(mappable, ax=plane, label="change of the steering input [%]")
     ends = states[:, -1, :2]
