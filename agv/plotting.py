@@ -413,3 +413,138 @@ def plot_steering_sweep(
     distance_ax.set_xlabel("change of the steering input [%]")
     distance_ax.set_ylabel("end point moved by [m]")
     return axes
+
+
+# --- 02-validation figures ---
+
+
+def mark_instants(
+    ax: Axes,
+    t: ArrayLike,
+    states: ArrayLike,
+    instants: Sequence[float],
+    *,
+    params: VehicleParams,
+    color: str = COLORS["vehicle"],
+    heading_length: float = 0.6,
+    label_offset: tuple[float, float] = (5.0, 5.0),
+    travel_color: str | None = None,
+) -> Axes:
+    """The vehicle outline, its heading and the time, at some instants along a path.
+
+    Parameters
+    ----------
+    ax : Axes
+        Where to draw.
+    t : array_like, shape (k,)
+        Times of the states, s.
+    states : array_like, shape (k, 6)
+        States along the path.
+    instants : sequence of float
+        Times to mark, s; each is drawn at the sample nearest to it and labelled with
+        that sample's time.
+    params : VehicleParams
+        The vehicle's geometry (the outline is drawn to scale).
+    color : str
+        Colour of the outline, the arrow and the label.
+    heading_length : float
+        Length of the heading arrow, m: a few percent of the plotted extent keeps it
+        visible when the vehicle itself is small on the plot.
+    label_offset : tuple of float
+        Offset of each time label from the front axle midpoint, points.
+    travel_color : str, optional
+        If given, a second arrow in this colour shows the direction of travel: along the
+        heading or against it, by the sign of the speed ``rp phi_dot cos(psi)``.
+    """
+    t = np.asarray(t, dtype=float)
+    states = np.asarray(states, dtype=float)
+    for instant in instants:
+        index = int(np.argmin(np.abs(t - instant)))
+        x, y, theta, psi, _, phi_dot = states[index]
+        draw_vehicle(ax, params, states[index], color=color, heading_length=heading_length)
+        direction = np.sign(params.rp * phi_dot * np.cos(psi))
+        if travel_color is not None and direction != 0:
+            tip = (x + direction * heading_length * np.cos(theta),
+                   y + direction * heading_length * np.sin(theta))  # fmt: skip
+            arrow = {"arrowstyle": "-|>", "color": travel_color, "lw": 1.2}
+            ax.annotate("", xy=tip, xytext=(x, y), arrowprops=arrow)
+        ax.annotate(
+            f"{t[index]:g} s",
+            xy=states[index, :2],
+            xytext=label_offset,
+            textcoords="offset points",
+            fontsize=8,
+            color=color,
+        )
+    return ax
+
+
+def plot_validation_path(
+    ax: Axes,
+    t: ArrayLike,
+    paths: dict[str, ArrayLike],
+    *,
+    params: VehicleParams,
+    instants: Sequence[float],
+    heading_length: float,
+    zoom_ax: Axes | None = None,
+    zoom_limits: tuple[tuple[float, float], tuple[float, float]] | None = None,
+    zoom_instants: Sequence[float] = (),
+) -> Axes:
+    """The paths of one case under each set of equations, with the vehicle at some instants.
+
+    Parameters
+    ----------
+    ax : Axes
+        Where to draw the whole paths.
+    t : array_like, shape (k,)
+        Times of the states, s (the same grid for every path).
+    paths : dict
+        States (k, 6) by variant, ``"derived"`` and/or ``"report"``; the derived path is
+        drawn solid with the vehicle at ``instants``, the report's dashed.
+    params : VehicleParams
+        The vehicle's geometry.
+    instants : sequence of float
+        Times at which the vehicle is drawn on the derived path, s.
+    heading_length : float
+        Length of the heading arrows on ``ax``, m.
+    zoom_ax : Axes, optional
+        A second axes where the region ``zoom_limits`` is drawn enlarged, with the vehicle
+        at ``zoom_instants``; the region is outlined on ``ax``.
+    zoom_limits : ((x0, x1), (y0, y1)), optional
+        The enlarged region, m; required with ``zoom_ax``.
+    zoom_instants : sequence of float
+        Times at which the vehicle is drawn in the enlarged region, s, with an arrow for
+        the direction of travel beside the heading arrow.
+    """
+    labels = {"derived": "derived equations", "report": "report's printed equations"}
+    styles = {"derived": "-", "report": "--"}
+    targets = [ax] if zoom_ax is None else [ax, zoom_ax]
+    for target in targets:
+        for variant, states in paths.items():
+            states = np.asarray(states, dtype=float)
+            target.plot(
+                states[:, 0],
+                states[:, 1],
+                color=COLORS[variant],
+                ls=styles[variant],
+                label=labels[variant],
+            )
+        target.set_xlabel(r"$x$ [m]")
+        target.set_ylabel(r"$y$ [m]")
+    derived = paths["derived"]
+    mark_instants(ax, t, derived, instants, params=params, heading_length=heading_length)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best")
+    if zoom_ax is not None:
+        if zoom_limits is None:
+            raise ValueError("zoom_limits is needed with zoom_ax")
+        (x0, x1), (y0, y1) = zoom_limits
+        mark_instants(
+            zoom_ax, t, derived, zoom_instants, params=params, travel_color=COLORS["derived"]
+        )
+        zoom_ax.set_xlim(x0, x1)
+        zoom_ax.set_ylim(y0, y1)
+        zoom_ax.set_aspect("equal", adjustable="box")
+        ax.indicate_inset((x0, y0, x1 - x0, y1 - y0), edgecolor="0.5")
+    return ax
