@@ -1,13 +1,10 @@
-"""Variations on a scenario: without input noise, with scaled or grid-held inputs, exact sensors.
+"""Variations on a scenario: without input noise, with scaled or grid-held inputs.
 
 The case study's trajectory is very sensitive to its steering input. The functions here
 build the variants of a :class:`agv.scenario.Scenario` that show how much: the same case
 without input noise (so that a change of the input is seen alone), with the steering
 torque scaled, or with the nominal inputs held over each filter step as the filters hold
 them; :func:`steering_sweep` runs a family of scaled cases and collects their end points.
-:func:`sensor_truth` gives the noise-free sensor readings of a run, for measuring the
-sensor noise that the run actually drew, and :func:`applied_inputs` the torques its truth
-felt.
 
 Each variant is a new frozen scenario made with :func:`dataclasses.replace`; nothing here
 changes the scenario it is given.
@@ -22,14 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from agv.measurements import Measurements
 from agv.scenario import InputProfile, Scenario
-from agv.simulation import Run, Variant, simulate
-
-#: Sensor variance of :func:`exact_sensors`: the smallest positive normal float, so that the
-#: noise it adds (its square root, about 1e-154, times a standard normal draw) vanishes
-#: next to any reading that is not exactly zero.
-EXACT_VARIANCE = float(np.finfo(float).tiny)
+from agv.simulation import Variant, simulate
 
 
 def without_input_noise(scenario: Scenario) -> Scenario:
@@ -72,67 +63,6 @@ def with_inputs_held(scenario: Scenario) -> Scenario:
     starts = scenario.grid[:-1]
     held = InputProfile(starts, scenario.inputs(starts))
     return dataclasses.replace(scenario, inputs=held)
-
-
-def exact_sensors(scenario: Scenario) -> Scenario:
-    """The scenario with the sensors' noise variance reduced to :data:`EXACT_VARIANCE`.
-
-    Sensors keep their names and periods; only their noise (practically) vanishes. The
-    truth of a run does not depend on the sensors, so the same seed gives the same truth.
-    """
-    sensors = tuple(
-        dataclasses.replace(sensor, variance=EXACT_VARIANCE) for sensor in scenario.sensors
-    )
-    return dataclasses.replace(scenario, sensors=sensors)
-
-
-def sensor_truth(run: Run) -> Measurements:
-    """The noise-free readings of every sensor of ``run``, at its own sample times.
-
-    The run is simulated again from the same seed, with the same equations and solver,
-    with :func:`exact_sensors`; its truth is the same bit for bit, and its samples are the
-    exact sensor values (to about 1e-154). ``run.measurements`` minus these is the
-    measurement noise the run drew.
-
-    Parameters
-    ----------
-    run : Run
-        A simulated run.
-
-    Returns
-    -------
-    Measurements
-        Same times and sensors as ``run.measurements``.
-    """
-    twin = simulate(
-        exact_sensors(run.scenario),
-        run.seed,
-        variant=run.variant,
-        rtol=run.rtol,
-        atol=run.atol,
-        method=run.method,
-    )
-    return twin.measurements
-
-
-def applied_inputs(run: Run) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The torques the truth of ``run`` felt, piece by piece.
-
-    The nominal profile with its exact edges plus the input noise held over each filter
-    step: :attr:`agv.simulation.Run.u_applied` except on the steps that a profile edge
-    cuts in two.
-
-    Returns
-    -------
-    edges : numpy.ndarray, shape (n + 1,)
-        The filter grid and the profile's edges, merged, s.
-    inputs : numpy.ndarray, shape (n, 2)
-        ``(tau_phi, tau_psi)`` on ``[edges[i], edges[i + 1])``, N m.
-    """
-    scenario = run.scenario
-    edges = np.union1d(run.t, scenario.inputs.edges(run.t[-1]))
-    step = np.searchsorted(run.t, edges[:-1], side="right") - 1
-    return edges, scenario.inputs(edges[:-1]) + run.input_noise[step]
 
 
 @dataclass(frozen=True, eq=False)

@@ -91,6 +91,9 @@ class Run:
         The filters' initial estimate, ``x0 + chol(P0) n`` with ``n`` standard normal.
     measurements : Measurements
         Every sensor's noisy samples at its own times.
+    true_measurements : Measurements
+        The same records without the noise: each sensor's exact reading of the truth at
+        its sample times, so that ``measurements`` minus these is the noise the run drew.
     """
 
     scenario: Scenario
@@ -107,6 +110,11 @@ class Run:
     work: NDArray[np.float64]
     x0_estimate: NDArray[np.float64]
     measurements: Measurements
+    true_measurements: Measurements
+
+    def applied_pieces(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The torques the truth felt, piece by piece: see :func:`input_pieces`."""
+        return input_pieces(self.scenario, self.input_noise)
 
     @property
     def speed(self) -> NDArray[np.float64]:
@@ -164,6 +172,7 @@ def simulate(
     truth = _integrate(scenario, input_noise, variant, method, rtol, atol)
     u_nominal = _frozen(scenario.inputs(grid[:-1]))
     on_grid = truth.at(grid)
+    measurements, true_measurements = _sample(scenario, truth, streams)
     draw = streams[_STREAM_INITIAL_ESTIMATE].standard_normal(scenario.x0.size)
     x0_estimate = scenario.x0 + np.linalg.cholesky(scenario.P0) @ draw
     return Run(
@@ -180,7 +189,8 @@ def simulate(
         u_applied=_frozen(u_nominal + input_noise),
         work=_frozen(on_grid[:, 6]),
         x0_estimate=_frozen(x0_estimate),
-        measurements=_sample(scenario, truth, streams),
+        measurements=measurements,
+        true_measurements=true_measurements,
     )
 
 
@@ -262,18 +272,47 @@ class _Truth:
         return result
 
 
-def _sample(scenario: Scenario, truth: _Truth, streams: list[np.random.Generator]) -> Measurements:
-    """Each sensor's noise-free value at its own sample times, plus its own noise stream."""
-    samples = {}
+def _sample(
+    scenario: Scenario, truth: _Truth, streams: list[np.random.Generator]
+) -> tuple[Measurements, Measurements]:
+    """Each sensor's samples with its own noise stream, and the same without noise."""
+    noisy, exact = {}, {}
     for sensor in scenario.sensors:
         times = sensor.sample_times(scenario.duration)
         values = model.measure(truth.at(times)[:, :6], [sensor.name])[:, 0]
         rng = streams[_STREAM_FIRST_SENSOR + model.SENSOR_NAMES.index(sensor.name)]
-        samples[sensor.name] = (
-            times,
-            values + np.sqrt(sensor.variance) * rng.standard_normal(times.size),
-        )
-    return Measurements.from_samples(samples)
+        noise = np.sqrt(sensor.variance) * rng.standard_normal(times.size)
+        noisy[sensor.name] = (times, values + noise)
+        exact[sensor.name] = (times, values)
+    return Measurements.from_samples(noisy), Measurements.from_samples(exact)
+
+
+def input_pieces(
+    scenario: Scenario, input_noise: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The torques the truth feels: constant pieces between the grid and the profile edges.
+
+    The nominal profile with its exact edges plus the input noise held over each filter
+    step; equal to :attr:`Run.u_applied` except on the steps that a profile edge cuts.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Gives the grid and the nominal profile.
+    input_noise : numpy.ndarray, shape (N, 2)
+        The noise held over each step.
+
+    Returns
+    -------
+    cuts : numpy.ndarray, shape (n + 1,)
+        The filter grid and the profile's edges, merged, s.
+    inputs : numpy.ndarray, shape (n, 2)
+        ``(tau_phi, tau_psi)`` on ``[cuts[i], cuts[i + 1])``, N m.
+    """
+    grid = scenario.grid
+    cuts = np.unique(np.concatenate([grid, scenario.inputs.edges(grid[-1])]))
+    step = np.searchsorted(grid, cuts[:-1], side="right") - 1
+    return cuts, scenario.inputs(cuts[:-1]) + input_noise[step]
 
 
 def _integrate(
@@ -285,10 +324,7 @@ def _integrate(
     atol: float,
 ) -> _Truth:
     """Integrate the truth from cut to cut: the filter grid and the profile's edges."""
-    grid = scenario.grid
-    cuts = np.unique(np.concatenate([grid, scenario.inputs.edges(grid[-1])]))
-    step = np.searchsorted(grid, cuts[:-1], side="right") - 1
-    inputs = scenario.inputs(cuts[:-1]) + input_noise[step]
+    cuts, inputs = input_pieces(scenario, input_noise)
     states = np.empty((cuts.size, 7))
     truth = _Truth(scenario.params, variant, method, rtol, atol, cuts, inputs, states)
     truth.states[0] = np.append(scenario.x0, 0.0)

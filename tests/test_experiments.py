@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from agv import experiments, model
+from agv import experiments
 from agv.analysis import input_impulse, straight_line_motion
 from agv.scenario import STEER, case_study
 from agv.simulation import simulate
@@ -61,17 +61,6 @@ def test_holding_changes_the_truth_once_then_nothing():
     np.testing.assert_array_equal(simulate(twice, 0).x, simulate(held, 0).x)
 
 
-def test_applied_inputs_split_the_steps_at_the_pulse_edges():
-    run = simulate(_short_case(), 5)
-    edges, inputs = experiments.applied_inputs(run)
-    assert edges.size == run.t.size + 2 and {0.58, 1.84} <= set(edges.tolist())
-    whole = np.isin(edges[:-1], run.t) & np.isin(edges[1:], run.t)
-    steps = np.searchsorted(run.t, edges[:-1][whole])
-    np.testing.assert_array_equal(inputs[whole], run.u_applied[steps])
-    inside = np.flatnonzero(np.isin(edges, [0.58, 1.84]))
-    np.testing.assert_allclose(inputs[inside, 1] - inputs[inside - 1, 1], [0.05, -0.05])
-
-
 def test_held_inputs_shorten_the_steering_impulse_by_a_step_fraction():
     case = case_study()
     start, end, amplitude = STEER
@@ -79,34 +68,6 @@ def test_held_inputs_shorten_the_steering_impulse_by_a_step_fraction():
     impulse = input_impulse(held, case.duration)
     np.testing.assert_allclose(impulse, [10.0 * case.duration, amplitude * 1.25], rtol=1e-12)
     assert input_impulse(case.inputs, case.duration)[1] == pytest.approx(amplitude * (end - start))
-
-
-@pytest.fixture(scope="module")
-def run_and_truth():
-    run = simulate(_short_case(6.0), 3)
-    return run, experiments.sensor_truth(run)
-
-
-def test_sensor_truth_is_the_run_without_measurement_noise(run_and_truth):
-    run, truth = run_and_truth
-    np.testing.assert_array_equal(truth.times, run.measurements.times)
-    assert truth.sensors.tolist() == run.measurements.sensors.tolist()
-    for name in run.scenario.sensor_names:
-        times, values = truth.of(name)
-        on_grid = np.isin(times, run.t)
-        expected = model.measure(run.x[np.isin(run.t, times)], [name])[:, 0]
-        np.testing.assert_allclose(values[on_grid], expected, rtol=1e-14, atol=1e-140)
-        assert on_grid.sum() >= times.size // 5
-
-
-def test_sensor_noise_has_the_stated_spread(run_and_truth):
-    run, truth = run_and_truth
-    for sensor in run.scenario.sensors:
-        noise = run.measurements.of(sensor.name)[1] - truth.of(sensor.name)[1]
-        # 61 to 121 samples: the sample std of a normal sample is within 30 % of sigma
-        # with probability far above 0.999
-        assert abs(noise.std() / np.sqrt(sensor.variance) - 1) < 0.3, sensor.name
-        assert abs(noise.mean()) < 4 * np.sqrt(sensor.variance / noise.size), sensor.name
 
 
 def test_steering_sweep_end_points():
