@@ -21,7 +21,7 @@ STAMP := $(VENV)/.installed
 BUILD := _build
 NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
 NB ?=
-PY_DIRS := $(wildcard agv tests benchmarks tools)
+PY_DIRS := $(wildcard agv tests benchmarks tools notebooks)
 
 # The venv's tools first (jupyter, the kernel's python); quiet, deterministic kernels.
 export PATH := $(abspath $(BIN)):$(PATH)

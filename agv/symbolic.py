@@ -207,7 +207,7 @@ def derive() -> Derivation:
     Iaz, Ipz, Iay, Ipy, Igz = (P[k] for k in ("Iaz", "Ipz", "Iay", "Ipy", "Igz"))
 
     # 1. Generalised coordinates.
-    qx, qy, qth, qpsi, qphi, qa1, qa2 = dynamicsymbols("x y theta psi phi phi_A1 phi_A2")
+    qx, qy, qth, qpsi, qphi, qa1, qa2 = dynamicsymbols("x y theta psi varphi varphi_A1 varphi_A2")
     q = sp.Matrix([qx, qy, qth, qpsi, qphi, qa1, qa2])
     qd = q.diff(t)
 
