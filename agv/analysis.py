@@ -158,7 +158,7 @@ def summarize(run: Run) -> MotionSummary:
     quarter_turns = crossing_times(run.t, np.abs(psi), np.pi / 2)
     top_time, top = top_speed(run)
     return MotionSummary(
-        first_reversal=first_reversal(run),
+        first_reversal=float(reversals[0]) if reversals.size else None,
         reversals=int(reversals.size),
         top_speed_time=top_time,
         top_speed=top,

@@ -8,6 +8,7 @@ that a chapter can combine them freely.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import matplotlib as mpl
 import matplotlib.pyplot as plt
@@ -18,6 +19,9 @@ from matplotlib.patches import Polygon
 from numpy.typing import ArrayLike
 
 from agv.params import VehicleParams
+
+if TYPE_CHECKING:
+    from agv.experiments import SteeringSweep
 
 #: Width of a figure at the book's text width, inches.
 BOOK_WIDTH = 7.0
@@ -368,9 +372,7 @@ def plot_samples(
 
 def plot_steering_sweep(
     axes: np.ndarray,
-    percent: ArrayLike,
-    states: ArrayLike,
-    reference_states: ArrayLike,
+    sweep: SteeringSweep,
     *,
     cmap: str = "coolwarm",
 ) -> np.ndarray:
@@ -384,32 +386,26 @@ def plot_steering_sweep(
     ----------
     axes : array of two Axes
         The plane and the distance plot.
-    percent : array_like, shape (n,)
-        Change of the steering input of each run, %.
-    states : array_like, shape (n, k, 6)
-        States of each run.
-    reference_states : array_like, shape (k, 6)
-        States of the reference run (no change).
+    sweep : SteeringSweep
+        The runs, from :func:`agv.experiments.steering_sweep`.
     cmap : str
         Colour map of the change.
     """
     plane, distance_ax = np.asarray(axes).ravel()
-    percent = np.asarray(percent, dtype=float)
-    states = np.asarray(states, dtype=float)
-    reference_states = np.asarray(reference_states, dtype=float)
+    percent = sweep.percent
     limit = float(np.max(np.abs(percent))) or 1.0
     mappable = mpl.cm.ScalarMappable(mpl.colors.Normalize(-limit, limit), cmap)
-    for change, path in zip(percent, states, strict=True):
+    for change, path in zip(percent, sweep.states, strict=True):
         color = mappable.to_rgba(change)
         plane.plot(path[:, 0], path[:, 1], color=color, lw=0.7)
         plane.plot(*path[-1, :2], ls="none", marker="o", ms=3.5, color=color)
-    plot_path(plane, reference_states, label="nominal input", color=COLORS["truth"])
-    plane.plot(*reference_states[-1, :2], ls="none", marker="o", ms=5, color=COLORS["truth"])
+    plot_path(plane, sweep.reference_states, label="nominal input", color=COLORS["truth"])
+    plane.plot(*sweep.reference, ls="none", marker="o", ms=5, color=COLORS["truth"])
     plane.figure.colorbar(mappable, ax=plane, label="change of the steering input [%]")
-    ends = states[:, -1, :2]
-    distance = np.linalg.norm(ends - reference_states[-1, :2], axis=-1)
     order = np.argsort(percent)
-    distance_ax.plot(percent[order], distance[order], color=COLORS["derived"], marker="o", ms=3)
+    distance_ax.plot(
+        percent[order], sweep.distance[order], color=COLORS["derived"], marker="o", ms=3
+    )
     distance_ax.set_xlabel("change of the steering input [%]")
     distance_ax.set_ylabel("end point moved by [m]")
     return axes
@@ -522,19 +518,15 @@ def plot_validation_path(
     targets = [ax] if zoom_ax is None else [ax, zoom_ax]
     for target in targets:
         for variant, states in paths.items():
-            states = np.asarray(states, dtype=float)
-            target.plot(
-                states[:, 0],
-                states[:, 1],
-                color=COLORS[variant],
-                ls=styles[variant],
+            plot_path(
+                target,
+                states,
                 label=labels[variant],
+                color=COLORS[variant],
+                linestyle=styles[variant],
             )
-        target.set_xlabel(r"$x$ [m]")
-        target.set_ylabel(r"$y$ [m]")
     derived = paths["derived"]
     mark_instants(ax, t, derived, instants, params=params, heading_length=heading_length)
-    ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="best")
     if zoom_ax is not None:
         if zoom_limits is None:
