@@ -20,6 +20,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from agv._checks import positive
 from agv.params import VehicleParams
 
 STATE_NAMES = ("x", "y", "theta", "psi", "psi_dot", "phi_dot")
@@ -47,7 +48,8 @@ class _Compiled:
     mass_matrix: Callable
 
 
-def _check_variant(variant: str) -> None:
+def check_variant(variant: str) -> None:
+    """Raise ValueError unless ``variant`` names a set of equations of motion."""
     if variant not in _VARIANTS:
         raise ValueError(f"variant must be one of {_VARIANTS}, got {variant!r}")
 
@@ -149,7 +151,7 @@ def continuous_dynamics(
     -------
     numpy.ndarray, shape (..., 6)
     """
-    _check_variant(variant)
+    check_variant(variant)
     x = _as_array(x, "x", 6)
     u = _as_array(u, "u", 2)
     params = _resolve_params(params)
@@ -163,7 +165,7 @@ def continuous_jacobians(
     variant: Variant = "derived",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(df/dx, df/du)`` of :func:`continuous_dynamics`, shapes (..., 6, 6) and (..., 6, 2)."""
-    _check_variant(variant)
+    check_variant(variant)
     x = _as_array(x, "x", 6)
     u = _as_array(u, "u", 2)
     params = _resolve_params(params)
@@ -178,7 +180,7 @@ def mass_matrix(
     x: ArrayLike, params: VehicleParams | None = None, variant: Variant = "derived"
 ) -> NDArray[np.float64]:
     """``M(psi)`` of ``M nu' + C nu = tau`` with ``nu = (phi_dot, psi_dot)``, shape (..., 2, 2)."""
-    _check_variant(variant)
+    check_variant(variant)
     x = _as_array(x, "x", 6)
     params = _resolve_params(params)
     args = _arguments(x, np.zeros((*x.shape[:-1], 2)), params)
@@ -206,8 +208,7 @@ def input_power(x: ArrayLike, u: ArrayLike) -> NDArray[np.float64]:
 def _check_step(dt: float, method: str) -> None:
     if method not in _METHODS:
         raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
-    if not np.isfinite(dt) or dt <= 0:
-        raise ValueError(f"dt must be a positive finite number, got {dt}")
+    positive(dt, "dt")
 
 
 def discrete_step(

@@ -15,9 +15,10 @@ the effect of those choices can be measured.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Literal
+
+from agv._checks import positive, real
 
 WheelInertia = Literal["report", "disc"]
 
@@ -101,19 +102,10 @@ class VehicleParams:
     wheel_inertia: WheelInertia = "report"
 
     def __post_init__(self) -> None:
-        for item in fields(self):
-            if item.name == "wheel_inertia":
-                continue
-            value = getattr(self, item.name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise TypeError(f"{item.name} must be a real number, got {type(value).__name__}")
-            if not math.isfinite(value):
-                raise ValueError(f"{item.name} must be finite, got {value}")
         for name in _POSITIVE_FIELDS:
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+            positive(getattr(self, name), name)
         for name in _NONNEGATIVE_FIELDS:
-            if getattr(self, name) < 0:
+            if real(getattr(self, name), name) < 0:
                 raise ValueError(f"{name} must be non-negative, got {getattr(self, name)}")
         if self.wheel_inertia not in ("report", "disc"):
             raise ValueError(

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from agv._checks import positive, real
 from agv.model import SENSOR_NAMES
 from agv.params import VehicleParams
 
@@ -50,22 +51,6 @@ def multiples(period: float, duration: float) -> NDArray[np.float64]:
     times = np.round(np.arange(count + 1) * period, _DECIMALS)
     times.setflags(write=False)
     return times
-
-
-def _real(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    return value
-
-
-def _positive(value: object, name: str) -> float:
-    value = _real(value, name)
-    if value <= 0:
-        raise ValueError(f"{name} must be positive, got {value}")
-    return value
 
 
 def _frozen_array(value: ArrayLike, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
@@ -113,12 +98,12 @@ class Sensor:
     def __post_init__(self) -> None:
         if self.name not in SENSOR_NAMES:
             raise ValueError(f"name must be one of {SENSOR_NAMES}, got {self.name!r}")
-        object.__setattr__(self, "period", _positive(self.period, "period"))
-        object.__setattr__(self, "variance", _positive(self.variance, "variance"))
+        object.__setattr__(self, "period", positive(self.period, "period"))
+        object.__setattr__(self, "variance", positive(self.variance, "variance"))
 
     def sample_times(self, duration: float) -> NDArray[np.float64]:
         """Sample times ``k * period`` in ``[0, duration]``, s; see :func:`multiples`."""
-        return multiples(self.period, _real(duration, "duration"))
+        return multiples(self.period, real(duration, "duration"))
 
 
 @dataclass(frozen=True, eq=False)
@@ -203,11 +188,11 @@ class InputProfile:
 def _pulse(item: tuple[float, float, float]) -> tuple[float, float, float]:
     if len(item) != 3:
         raise ValueError(f"tau_psi_pulses entries must be (start, end, amplitude), got {item}")
-    start = _real(item[0], "tau_psi_pulses start")
-    end = _real(item[1], "tau_psi_pulses end")
+    start = real(item[0], "tau_psi_pulses start")
+    end = real(item[1], "tau_psi_pulses end")
     if not 0 <= start < end:
         raise ValueError(f"tau_psi_pulses needs 0 <= start < end, got ({start}, {end})")
-    return start, end, _real(item[2], "tau_psi_pulses amplitude")
+    return start, end, real(item[2], "tau_psi_pulses amplitude")
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,7 +241,7 @@ class Scenario:
         for name in ("name", "description"):
             if not isinstance(getattr(self, name), str):
                 raise TypeError(f"{name} must be a string")
-        object.__setattr__(self, "duration", _positive(self.duration, "duration"))
+        object.__setattr__(self, "duration", positive(self.duration, "duration"))
         if not isinstance(self.inputs, InputProfile):
             raise TypeError("inputs must be an InputProfile")
         object.__setattr__(self, "sensors", _sensors(self.sensors))

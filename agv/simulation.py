@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
 from agv import model
+from agv._checks import real
 from agv.measurements import Measurements
 from agv.params import VehicleParams
 from agv.scenario import Scenario
@@ -204,14 +205,11 @@ def _check_arguments(
             raise TypeError(f"seed must be an int or a SeedSequence, got {type(seed).__name__}")
         if seed < 0:
             raise ValueError(f"seed must be non-negative, got {seed}")
-    if variant not in ("derived", "report"):
-        raise ValueError(f"variant must be 'derived' or 'report', got {variant!r}")
+    model.check_variant(variant)
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     for name, value in (("rtol", rtol), ("atol", atol)):
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-        if not 0 < value < 1:
+        if not 0 < real(value, name) < 1:
             raise ValueError(f"{name} must be in (0, 1), got {value}")
 
 

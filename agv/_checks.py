@@ -1,0 +1,25 @@
+"""Checks of scalar arguments shared by the modules: each names the argument it rejects."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def real(value: object, name: str) -> float:
+    """``value`` as a float: TypeError if it is not a real number, ValueError if infinite."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+    return value
+
+
+def positive(value: object, name: str) -> float:
+    """``value`` as a positive float: the errors of :func:`real`, or ValueError if not > 0."""
+    value = real(value, name)
+    if value <= 0:
+        raise ValueError(f"{name} must be positive, got {value}")
+    return value
