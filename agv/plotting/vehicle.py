@@ -1,9 +1,4 @@
-"""The book's figures, in one style, every axis labelled with its unit.
-
-Call :func:`use_book_style` once at the top of a chapter; then build figures with
-:func:`new_figure` and the drawing functions below, which take an axes and return it, so
-that a chapter can combine them freely.
-"""
+"""The model chapters' figures: the vehicle drawn to scale, paths, states, inputs, samples."""
 
 from __future__ import annotations
 
@@ -11,112 +6,29 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import matplotlib as mpl
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 from numpy.typing import ArrayLike
 
 from agv.params import VehicleParams
+from agv.plotting.style import COLORS, INPUT_LABELS, STATE_LABELS
 
 if TYPE_CHECKING:
     from agv.experiments import SteeringSweep
 
-#: Width of a figure at the book's text width, inches.
-BOOK_WIDTH = 7.0
-
-#: One colour per role, the same in every chapter.
-COLORS = {
-    "truth": "0.15",
-    "derived": "C0",
-    "report": "C3",
-    "nominal": "C1",
-    "target": "C2",
-    "measurement": "C4",
-    "vehicle": "0.35",
-}
-
-#: Axis labels of the six states, with units.
-STATE_LABELS = (
-    r"$x$ [m]",
-    r"$y$ [m]",
-    r"$\theta$ [rad]",
-    r"$\psi$ [rad]",
-    r"$\dot\psi$ [rad/s]",
-    r"$\dot\varphi$ [rad/s]",
-)
-#: Axis labels of the two inputs, with units.
-INPUT_LABELS = (r"$\tau_\varphi$ [N m]", r"$\tau_\psi$ [N m]")
-#: Axis labels of the four sensors, with units.
-SENSOR_LABELS = {
-    "phi_dot": r"$\dot\varphi$ [rad/s]",
-    "psi": r"$\psi$ [rad]",
-    "x": r"$x$ [m]",
-    "d_a": r"$d_a$ [m]",
-}
-
-_STYLE = {
-    "figure.figsize": (BOOK_WIDTH, 3.6),
-    "figure.dpi": 110,
-    "figure.constrained_layout.use": True,
-    "savefig.dpi": 110,
-    "font.size": 10,
-    "axes.titlesize": 10,
-    "axes.labelsize": 10,
-    "legend.fontsize": 9,
-    "legend.framealpha": 0.9,
-    "xtick.labelsize": 9,
-    "ytick.labelsize": 9,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "lines.linewidth": 1.4,
-    "image.cmap": "viridis",
-}
-
-
-def use_book_style() -> None:
-    """Apply the book's matplotlib style and make inline figures PNG only."""
-    mpl.rcParams.update(_STYLE)
-    try:
-        from matplotlib_inline.backend_inline import set_matplotlib_formats
-    except ImportError:  # outside Jupyter there is no inline backend to configure
-        return
-    set_matplotlib_formats("png")
-
-
-def new_figure(
-    nrows: int = 1,
-    ncols: int = 1,
-    *,
-    height: float = 3.6,
-    sharex: bool | str = False,
-    sharey: bool | str = False,
-) -> tuple[Figure, np.ndarray]:
-    """A figure at the book's width with a grid of axes (always returned as an array)."""
-    figure, axes = plt.subplots(
-        nrows,
-        ncols,
-        figsize=(BOOK_WIDTH, height),
-        sharex=sharex,
-        sharey=sharey,
-        squeeze=False,
-    )
-    return figure, axes
-
-
-def glue_figure(name: str, figure: Figure) -> None:
-    """Glue a figure for a ``{glue:figure}`` directive, and close it.
-
-    Closing keeps the inline backend from showing the figure a second time, as the
-    cell's own output.
-    """
-    from myst_nb import glue
-
-    glue(name, figure, display=False)
-    plt.close(figure)
+__all__ = [
+    "draw_vehicle",
+    "draw_vehicle_diagram",
+    "mark_instants",
+    "plot_inputs",
+    "plot_path",
+    "plot_samples",
+    "plot_states",
+    "plot_steering_sweep",
+    "plot_validation_path",
+    "vehicle_outline",
+]
 
 
 def vehicle_outline(params: VehicleParams, state: ArrayLike) -> dict[str, np.ndarray]:
