@@ -7,11 +7,18 @@ that the timing stays visible, and the filters skip it on purpose.
 
 Equal instants are recognised by exact float equality, so the times of different sensors
 must be built the same way; :func:`agv.scenario.multiples` does that.
+
+A batch
+-------
+Many runs of one scenario share their sample times and sensors and differ only in the
+values. A batch is one :class:`Measurements` whose ``values`` have a leading runs axis,
+shape ``(runs, n)``; every method then keeps that axis in front. The filters take a batch
+as they take one run, and return results with the same leading axis.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,14 +42,16 @@ class Measurements:
         Sample times, s; finite and non-decreasing.
     sensors : array_like of str, shape (n,)
         Which sensor each sample comes from, names from :data:`agv.model.SENSOR_NAMES`.
-    values : array_like, shape (n,)
-        Sampled values; ``NaN`` marks a missing sample, which the filters skip.
+    values : array_like, shape (n,) or (runs, n)
+        Sampled values; ``NaN`` marks a missing sample, which the filters skip. A leading
+        axis makes a batch of runs that share the times and sensors.
 
     Raises
     ------
     ValueError
-        If the arrays are not 1-D of one length, a time is not finite, the times decrease,
-        a sensor name is unknown, or a value is infinite.
+        If ``times`` and ``sensors`` are not 1-D of one length, ``values`` does not end in
+        that length (or has more than two axes), a time is not finite, the times
+        decrease, a sensor name is unknown, or a value is infinite.
     """
 
     times: NDArray[np.float64]
@@ -53,13 +62,15 @@ class Measurements:
         times = np.array(self.times, dtype=float)
         sensors = np.array(self.sensors, dtype=str)
         values = np.array(self.values, dtype=float)
-        for name, array in (("times", times), ("sensors", sensors), ("values", values)):
+        for name, array in (("times", times), ("sensors", sensors)):
             if array.ndim != 1:
                 raise ValueError(f"{name} must be 1-D, got shape {array.shape}")
-        if not times.size == sensors.size == values.size:
+        if values.ndim not in (1, 2):
+            raise ValueError(f"values must have shape (n,) or (runs, n), got {values.shape}")
+        if not times.size == sensors.size == values.shape[-1]:
             raise ValueError(
                 "times, sensors and values must have the same length, got "
-                f"{times.size}, {sensors.size}, {values.size}"
+                f"{times.size}, {sensors.size}, {values.shape[-1]}"
             )
         if not np.all(np.isfinite(times)):
             raise ValueError("times must be finite")
@@ -109,8 +120,42 @@ class Measurements:
             np.concatenate(values)[order],
         )
 
+    @classmethod
+    def stack(cls, runs: Sequence[Measurements]) -> Measurements:
+        """A batch from single runs that share their times and sensors.
+
+        Raises
+        ------
+        ValueError
+            If ``runs`` is empty, holds a batch, or the runs' times or sensors differ.
+        """
+        runs = list(runs)
+        if not runs:
+            raise ValueError("runs must not be empty")
+        first = runs[0]
+        for index, run in enumerate(runs):
+            if not isinstance(run, Measurements) or run.runs is not None:
+                raise ValueError(f"runs[{index}] must be the Measurements of a single run")
+            if not (
+                np.array_equal(run.times, first.times)
+                and np.array_equal(run.sensors, first.sensors)
+            ):
+                raise ValueError(f"runs[{index}] has other sample times or sensors than runs[0]")
+        return cls(first.times, first.sensors, np.stack([run.values for run in runs]))
+
     def __len__(self) -> int:
         return int(self.times.size)
+
+    @property
+    def runs(self) -> int | None:
+        """Number of runs in a batch, or ``None`` for a single run."""
+        return None if self.values.ndim == 1 else int(self.values.shape[0])
+
+    def run(self, index: int) -> Measurements:
+        """One run of a batch, as the Measurements of a single run."""
+        if self.runs is None:
+            raise ValueError("run() needs a batch; these are the measurements of one run")
+        return Measurements(self.times, self.sensors, self.values[index])
 
     @property
     def sensor_names(self) -> tuple[str, ...]:
@@ -119,11 +164,14 @@ class Measurements:
         return tuple(name for name in SENSOR_NAMES if name in present)
 
     def of(self, sensor: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Times and values of one sensor's samples (empty arrays if it has none)."""
+        """Times and values of one sensor's samples (empty arrays if it has none).
+
+        The values keep a batch's leading runs axis.
+        """
         if sensor not in SENSOR_NAMES:
             raise ValueError(f"sensor must be in {SENSOR_NAMES}, got {sensor!r}")
         mask = self.sensors == sensor
-        return _frozen(self.times[mask]), _frozen(self.values[mask])
+        return _frozen(self.times[mask]), _frozen(self.values[..., mask])
 
     def groups(self) -> Iterator[tuple[float, tuple[str, ...], NDArray[np.float64]]]:
         """The records grouped by equal time, in time order.
@@ -135,7 +183,8 @@ class Measurements:
         sensors : tuple of str
             The sensors sampled at that time, in stream order.
         values : numpy.ndarray
-            Their values, shape (len(sensors),); NaN for a missing sample.
+            Their values, shape (len(sensors),), or (runs, len(sensors)) for a batch; NaN
+            for a missing sample.
         """
         if not len(self):
             return
@@ -145,7 +194,7 @@ class Measurements:
             yield (
                 float(self.times[start]),
                 tuple(self.sensors[start:end].tolist()),
-                _frozen(self.values[start:end].copy()),
+                _frozen(self.values[..., start:end].copy()),
             )
 
     def unique_times(self) -> NDArray[np.float64]:

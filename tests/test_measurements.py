@@ -95,3 +95,39 @@ def test_from_samples_rejects_unknown_sensor_and_ragged_series():
         Measurements.from_samples({"y": ([0.0], [1.0])})
     with pytest.raises(ValueError, match="samples"):
         Measurements.from_samples({"x": ([0.0, 0.1], [1.0])})
+
+
+def _batch():
+    single = _stream()
+    second = Measurements(single.times, single.sensors, single.values * 10)
+    return Measurements.stack([single, second])
+
+
+def test_a_batch_keeps_its_runs_axis_in_front():
+    batch = _batch()
+    assert batch.runs == 2 and _stream().runs is None
+    assert len(batch) == 7
+    times, values = batch.of("x")
+    np.testing.assert_array_equal(times, [0.0, 0.05, 0.1])
+    np.testing.assert_array_equal(values, [[1.0, 3.0, 6.0], [10.0, 30.0, 60.0]])
+    last = list(batch.groups())[-1]
+    assert last[1] == ("phi_dot", "x", "d_a")
+    np.testing.assert_array_equal(last[2], [[5.0, 6.0, 7.0], [50.0, 60.0, 70.0]])
+    np.testing.assert_array_equal(batch.run(1).values, _stream().values * 10)
+
+
+def test_stack_refuses_runs_that_do_not_share_times():
+    other = Measurements([0.0], ["x"], [1.0])
+    with pytest.raises(ValueError, match=r"runs\[1\]"):
+        Measurements.stack([_stream(), other])
+    with pytest.raises(ValueError, match="empty"):
+        Measurements.stack([])
+    with pytest.raises(ValueError, match="single run"):
+        Measurements.stack([_batch()])
+    with pytest.raises(ValueError, match="batch"):
+        _stream().run(0)
+
+
+def test_values_with_three_axes_are_refused():
+    with pytest.raises(ValueError, match="values"):
+        Measurements([0.0], ["x"], np.zeros((1, 1, 1)))
