@@ -1,9 +1,11 @@
 """The numeric model: dynamics, discrete steps, Jacobians and sensors.
 
-Every function here is generated from :mod:`agv.symbolic` with
-``sympy.lambdify(..., cse=True)`` the first time it is needed, and broadcasts over
-leading axes: a state array of shape ``(..., 6)`` and an input array of shape ``(..., 2)``
-give results of shape ``(..., 6)``, Jacobians of shape ``(..., 6, 6)`` and so on.
+Every function here is generated from :mod:`agv.symbolic` the first time it is needed
+(the dynamics and their Jacobians by :mod:`agv.codegen`, once per vehicle; the rest with
+``sympy.lambdify(..., cse=True)``), and broadcasts over leading axes: a state array of
+shape ``(..., 6)`` and an input array of shape ``(..., 2)`` give results of shape
+``(..., 6)``, Jacobians of shape ``(..., 6, 6)`` and so on. :class:`Dynamics` is the same
+model on stacks of states, shape ``(N, 6)``, which the filters call.
 
 States are in the report's order ``[x, y, theta, psi, psi_dot, phi_dot]``, inputs are
 ``[tau_phi, tau_psi]``; ``w`` is the noise on the input torques, so the vehicle is driven
@@ -38,20 +40,16 @@ _VARIANTS = ("derived", "report")
 _METHODS = ("euler", "rk4")
 
 
-@dataclass(frozen=True)
-class _Compiled:
-    """Lambdified functions of one variant; each returns a flat tuple of entries."""
-
-    dynamics: Callable
-    state_jacobian: Callable
-    input_jacobian: Callable
-    mass_matrix: Callable
-
-
 def check_variant(variant: str) -> None:
     """Raise ValueError unless ``variant`` names a set of equations of motion."""
     if variant not in _VARIANTS:
         raise ValueError(f"variant must be one of {_VARIANTS}, got {variant!r}")
+
+
+def check_method(method: str) -> None:
+    """Raise ValueError unless ``method`` names a discretisation."""
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
 
 
 def _lambdify(args: Sequence, expressions: Sequence) -> Callable:
@@ -61,27 +59,138 @@ def _lambdify(args: Sequence, expressions: Sequence) -> Callable:
 
 
 @cache
-def _compiled(variant: str) -> _Compiled:
+def _state_derivative(variant: str, ipy_slip: bool):
+    """``f(x, u)`` of one variant, with the report's EKF-listing slip if asked."""
     from agv import symbolic as sym
 
-    rhs = sym.state_derivative(variant)
-    parameters = [sym.P["rp"], sym.P["L"], sym.a, sym.b, sym.P["Ipy"], sym.P["Ipz"]]
-    args = [*sym.STATE, *sym.INPUT, *parameters]
-    mass = sym.equations(variant).mass_matrix
-    return _Compiled(
-        dynamics=_lambdify(args, rhs),
-        state_jacobian=_lambdify(args, rhs.jacobian(sym.STATE)),
-        input_jacobian=_lambdify(args, rhs.jacobian(sym.INPUT)),
-        mass_matrix=_lambdify(args, mass),
-    )
+    if not ipy_slip:
+        return sym.state_derivative(variant)
+    equations = sym.equations(variant)
+    coriolis = equations.coriolis_vector.copy()
+    coriolis[1] = coriolis[1].xreplace({sym.P["Ipz"]: sym.P["Ipy"]})
+    return sym.EquationsOfMotion(equations.mass_matrix, coriolis).state_derivative()
+
+
+@cache
+def _expressions(params: VehicleParams, variant: str, ipy_slip: bool, kind: str) -> list:
+    """``f`` (kind "f") or ``f``, ``df/dx``, ``df/du`` (kind "jacobians", 54 entries) of
+    one vehicle, with its parameters substituted as numbers."""
+    from agv import codegen
+    from agv import symbolic as sym
+
+    rhs = _state_derivative(variant, ipy_slip)
+    values = dict(zip(_model_parameter_symbols(), _parameter_values(params), strict=True))
+    if kind == "f":
+        return codegen.substitute_numbers(list(rhs), values)
+    entries = [*rhs, *rhs.jacobian(sym.STATE), *rhs.jacobian(sym.INPUT)]
+    return codegen.substitute_numbers(entries, values)
+
+
+@cache
+def _generated(params: VehicleParams, variant: str, ipy_slip: bool, kind: str) -> Callable:
+    """A generated function of one vehicle and one set of equations (see agv.codegen).
+
+    ``kind`` is "f" or "jacobians" followed by "-math" or "-numpy" (``f``, or ``f`` with
+    ``df/dx`` and ``df/du``, 54 entries), or "step-euler" / "step-rk4": one whole step of
+    length ``h`` with its Jacobians, for a single state. Each is made on first use.
+    """
+    from agv import codegen
+    from agv import symbolic as sym
+
+    arguments = [*sym.STATE, *sym.INPUT]
+    what, _, how = kind.partition("-")
+    if what == "step":
+        jacobians = _expressions(params, variant, ipy_slip, "jacobians")
+        return _step_program(jacobians, how, codegen.generate)
+    expressions = _expressions(params, variant, ipy_slip, what)
+    return codegen.generate(arguments, expressions, how, what)
+
+
+def _step_program(jacobians: list, method: str, generate: Callable) -> Callable:
+    """One step with its Jacobians ``(x_next, F, D)``, 54 entries, as one program.
+
+    Euler is ``x + h f``, ``I + h df/dx``, ``h df/du``. RK4 is written stage by stage: each
+    stage evaluates ``f`` and its Jacobians at its own point (a block of the program), and
+    the chain rule ``dk_i/dx = df/dx(s_i) (I + c_i h dk_(i-1)/dx)`` is carried through
+    symbols that stand for the stage results, so that the structural zeros of the
+    Jacobians drop out of the code. The result is the exact derivative of the RK4 step.
+    """
+    import sympy as sp
+
+    from agv import symbolic as sym
+
+    state, torque = list(sym.STATE), list(sym.INPUT)
+    h = sp.Symbol("h", positive=True)
+    identity = sp.eye(6)
+
+    def unpack(entries: list) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+        return (
+            sp.Matrix(entries[:6]),
+            sp.Matrix(6, 6, entries[6:42]),
+            sp.Matrix(6, 2, entries[42:]),
+        )
+
+    if method == "euler":
+        k, fx, fu = unpack(jacobians)
+        outputs = [*(sp.Matrix(state) + h * k), *(identity + h * fx), *(h * fu)]
+        return generate([*state, *torque, h], outputs, "math", "euler_step")
+    steps = []
+
+    def placeholders(prefix: str, values: list) -> list:
+        """Symbols for the non-constant values, a block that computes them, and the values
+        with the constants kept as numbers."""
+        targets, computed, result = [], [], []
+        for index, value in enumerate(values):
+            if value.free_symbols:
+                symbol = sp.Symbol(f"{prefix}_{index}")
+                targets.append(symbol)
+                computed.append(value)
+                result.append(symbol)
+            else:
+                result.append(value)
+        if targets:
+            steps.append((targets, computed))
+        return result
+
+    def stage(point: list, number: int) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+        renamed = [entry.xreplace(dict(zip(state, point, strict=True))) for entry in jacobians]
+        return unpack(placeholders(f"stage{number}", renamed))
+
+    x = sp.Matrix(state)
+    k, fx, fu = stage(state, 1)
+    dk_dx, dk_du = fx, fu
+    total, sum_dx, sum_du = k, dk_dx, dk_du
+    for number, (weight, fraction) in enumerate(((2, 0.5), (2, 0.5), (1, 1)), start=2):
+        point = placeholders(f"point{number}", list(x + fraction * h * k))
+        k, fx, fu = stage(point, number)
+        dk_dx = sp.Matrix(
+            6, 6, placeholders(f"dx{number}", list(fx * (identity + fraction * h * dk_dx)))
+        )
+        dk_du = sp.Matrix(6, 2, placeholders(f"du{number}", list(fx * (fraction * h * dk_du) + fu)))
+        total, sum_dx, sum_du = total + weight * k, sum_dx + weight * dk_dx, sum_du + weight * dk_du
+    outputs = [*(x + h / 6 * total), *(identity + h / 6 * sum_dx), *(h / 6 * sum_du)]
+    return generate([*state, *torque, h], outputs, "math", "rk4_step", steps=steps)
+
+
+def _model_parameter_symbols() -> list:
+    from agv import symbolic as sym
+
+    return [sym.P["rp"], sym.P["L"], sym.a, sym.b, sym.P["Ipy"], sym.P["Ipz"]]
+
+
+@cache
+def _compiled_mass_matrix(variant: str) -> Callable:
+    from agv import symbolic as sym
+
+    args = [*sym.STATE, *sym.INPUT, *_model_parameter_symbols()]
+    return _lambdify(args, sym.equations(variant).mass_matrix)
 
 
 @cache
 def _energy_function() -> Callable:
     from agv import symbolic as sym
 
-    parameters = [sym.P["rp"], sym.P["L"], sym.a, sym.b, sym.P["Ipy"], sym.P["Ipz"]]
-    return _lambdify([*sym.STATE, *parameters], [sym.physical_kinetic_energy()])
+    return _lambdify([*sym.STATE, *_model_parameter_symbols()], [sym.physical_kinetic_energy()])
 
 
 @cache
@@ -98,12 +207,109 @@ def _parameter_values(params: VehicleParams) -> tuple[float, ...]:
     return (params.rp, params.L, params.a, params.b, params.Ipy, params.Ipz)
 
 
+_DEFAULT_PARAMS = VehicleParams()
+
+
 def _resolve_params(params: VehicleParams | None) -> VehicleParams:
     if params is None:
-        return VehicleParams()
+        return _DEFAULT_PARAMS
     if not isinstance(params, VehicleParams):
         raise TypeError(f"params must be a VehicleParams, got {type(params).__name__}")
     return params
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """The numeric equations of motion of one vehicle, on stacks of states.
+
+    The methods take states of shape ``(N, 6)`` and torques of shape ``(N, 2)`` (``N``
+    states at once: runs of a batch, sigma points) and return arrays with the same leading
+    axis; the module's functions wrap them for any leading shape. The code is generated
+    from :mod:`agv.symbolic` once per vehicle and variant (:mod:`agv.codegen`): a single
+    state is evaluated with ``math`` on floats, a stack with ``numpy`` on its columns.
+
+    Parameters
+    ----------
+    params : VehicleParams
+        The vehicle.
+    variant : {"derived", "report"}
+        Equations of motion derived from the Lagrangian, or as the report prints them.
+    ipy_slip : bool
+        Reproduce the report's EKF listing, whose steering equation has ``I_Py`` in its
+        Coriolis term where the equations (and the report's UKF listing) have ``I_Pz``.
+    """
+
+    params: VehicleParams = _DEFAULT_PARAMS
+    variant: Variant = "derived"
+    ipy_slip: bool = False
+
+    def __post_init__(self) -> None:
+        _resolve_params(self.params)
+        check_variant(self.variant)
+        if not isinstance(self.ipy_slip, bool):
+            raise TypeError(f"ipy_slip must be a bool, got {type(self.ipy_slip).__name__}")
+
+    def _code(self, kind: str) -> Callable:
+        return _generated(self.params, self.variant, self.ipy_slip, kind)
+
+    def f(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``f(x, u)``, shape (N, 6)."""
+        if x.shape[0] == 1:
+            return np.array(self._code("f-math")(*x[0].tolist(), *u[0].tolist()))[None, :]
+        return self._code("f-numpy")(*x.T, *u.T).T
+
+    def f_and_jacobians(
+        self, x: NDArray[np.float64], u: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``f``, ``df/dx`` and ``df/du``, shapes (N, 6), (N, 6, 6), (N, 6, 2)."""
+        if x.shape[0] == 1:
+            entries = np.array(self._code("jacobians-math")(*x[0].tolist(), *u[0].tolist()))[None]
+        else:
+            entries = self._code("jacobians-numpy")(*x.T, *u.T).T
+        count = x.shape[0]
+        return (
+            entries[:, :6],
+            entries[:, 6:42].reshape(count, 6, 6),
+            entries[:, 42:].reshape(count, 6, 2),
+        )
+
+    def step(
+        self, x: NDArray[np.float64], u: NDArray[np.float64], dt: float, method: Method
+    ) -> NDArray[np.float64]:
+        """One step of length ``dt`` with the torques ``u`` held, shape (N, 6)."""
+        if method == "euler":
+            return x + dt * self.f(x, u)
+        k1 = self.f(x, u)
+        k2 = self.f(x + dt / 2 * k1, u)
+        k3 = self.f(x + dt / 2 * k2, u)
+        k4 = self.f(x + dt * k3, u)
+        return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    def step_jacobians(
+        self, x: NDArray[np.float64], u: NDArray[np.float64], dt: float, method: Method
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The step and its Jacobians ``dx_next/dx``, ``dx_next/du``: (N, 6), (N, 6, 6),
+        (N, 6, 2); see :func:`step_jacobians`."""
+        if x.shape[0] == 1:
+            entries = np.array(self._code(f"step-{method}")(*x[0].tolist(), *u[0].tolist(), dt))
+            return entries[None, :6], entries[6:42].reshape(1, 6, 6), entries[42:].reshape(1, 6, 2)
+        k, fx, fu = self.f_and_jacobians(x, u)
+        if method == "euler":
+            return x + dt * k, _IDENTITY + dt * fx, dt * fu
+        # Each stage k_i = f(x + c_i dt k_{i-1}, u); carry dk_i/dx and dk_i/du.
+        dk_dx, dk_du = fx, fu
+        total, sum_dx, sum_du = k, dk_dx, dk_du
+        for weight, fraction in ((2, 0.5), (2, 0.5), (1, 1.0)):
+            k, fx, fu = self.f_and_jacobians(x + fraction * dt * k, u)
+            dk_dx = fx @ (_IDENTITY + fraction * dt * dk_dx)
+            dk_du = fx @ (fraction * dt * dk_du) + fu
+            total = total + weight * k
+            sum_dx = sum_dx + weight * dk_dx
+            sum_du = sum_du + weight * dk_du
+        return x + dt / 6 * total, _IDENTITY + dt / 6 * sum_dx, dt / 6 * sum_du
+
+
+_IDENTITY = np.eye(6)
 
 
 def _as_array(value: ArrayLike, name: str, size: int) -> NDArray[np.float64]:
@@ -126,6 +332,23 @@ def _arguments(x: NDArray, u: NDArray | None, params: VehicleParams) -> list:
     if u is not None:
         columns += [u[..., 0], u[..., 1]]
     return columns + list(_parameter_values(params))
+
+
+def _stacked(
+    x: ArrayLike, u: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[int, ...]]:
+    """States and torques broadcast and flattened to (N, 6), (N, 2), and the lead shape."""
+    x = _as_array(x, "x", 6)
+    u = _as_array(u, "u", 2)
+    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
+    x = np.broadcast_to(x, (*lead, 6)).reshape(-1, 6)
+    u = np.broadcast_to(u, (*lead, 2)).reshape(-1, 2)
+    return x, u, lead
+
+
+def _dynamics(params: VehicleParams | None, variant: str) -> Dynamics:
+    check_variant(variant)
+    return Dynamics(_resolve_params(params), variant)
 
 
 def continuous_dynamics(
@@ -151,11 +374,9 @@ def continuous_dynamics(
     -------
     numpy.ndarray, shape (..., 6)
     """
-    check_variant(variant)
-    x = _as_array(x, "x", 6)
-    u = _as_array(u, "u", 2)
-    params = _resolve_params(params)
-    return _evaluate(_compiled(variant).dynamics, _arguments(x, u, params), (6,))
+    dynamics = _dynamics(params, variant)
+    x, u, lead = _stacked(x, u)
+    return dynamics.f(x, u).reshape(*lead, 6)
 
 
 def continuous_jacobians(
@@ -165,15 +386,10 @@ def continuous_jacobians(
     variant: Variant = "derived",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(df/dx, df/du)`` of :func:`continuous_dynamics`, shapes (..., 6, 6) and (..., 6, 2)."""
-    check_variant(variant)
-    x = _as_array(x, "x", 6)
-    u = _as_array(u, "u", 2)
-    params = _resolve_params(params)
-    compiled = _compiled(variant)
-    args = _arguments(x, u, params)
-    return _evaluate(compiled.state_jacobian, args, (6, 6)), _evaluate(
-        compiled.input_jacobian, args, (6, 2)
-    )
+    dynamics = _dynamics(params, variant)
+    x, u, lead = _stacked(x, u)
+    _, fx, fu = dynamics.f_and_jacobians(x, u)
+    return fx.reshape(*lead, 6, 6), fu.reshape(*lead, 6, 2)
 
 
 def mass_matrix(
@@ -184,7 +400,7 @@ def mass_matrix(
     x = _as_array(x, "x", 6)
     params = _resolve_params(params)
     args = _arguments(x, np.zeros((*x.shape[:-1], 2)), params)
-    return _evaluate(_compiled(variant).mass_matrix, args, (2, 2))
+    return _evaluate(_compiled_mass_matrix(variant), args, (2, 2))
 
 
 def kinetic_energy(x: ArrayLike, params: VehicleParams | None = None) -> NDArray[np.float64]:
@@ -206,8 +422,7 @@ def input_power(x: ArrayLike, u: ArrayLike) -> NDArray[np.float64]:
 
 
 def _check_step(dt: float, method: str) -> None:
-    if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+    check_method(method)
     positive(dt, "dt")
 
 
@@ -242,19 +457,9 @@ def discrete_step(
     numpy.ndarray, shape (..., 6)
     """
     _check_step(dt, method)
-    torque = _as_array(u, "u", 2) + _as_array(w, "w", 2)
-
-    def f(state: NDArray) -> NDArray:
-        return continuous_dynamics(state, torque, params, variant)
-
-    x = _as_array(x, "x", 6)
-    if method == "euler":
-        return x + dt * f(x)
-    k1 = f(x)
-    k2 = f(x + dt / 2 * k1)
-    k3 = f(x + dt / 2 * k2)
-    k4 = f(x + dt * k3)
-    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    dynamics = _dynamics(params, variant)
+    x, torque, lead = _stacked(x, _as_array(u, "u", 2) + _as_array(w, "w", 2))
+    return dynamics.step(x, torque, dt, method).reshape(*lead, 6)
 
 
 def step_jacobians(
@@ -279,28 +484,10 @@ def step_jacobians(
     D : numpy.ndarray, shape (..., 6, 2)
     """
     _check_step(dt, method)
-    x = _as_array(x, "x", 6)
-    torque = _as_array(u, "u", 2) + _as_array(w, "w", 2)
-    identity = np.eye(6)
-
-    def stage(state: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        value = continuous_dynamics(state, torque, params, variant)
-        return (value, *continuous_jacobians(state, torque, params, variant))
-
-    if method == "euler":
-        _, fx, fu = stage(x)
-        return identity + dt * fx, dt * fu
-    # Each stage k_i = f(x + c_i dt k_{i-1}, u + w); carry dk_i/dx and dk_i/dw.
-    k, fx, fu = stage(x)
-    dk_dx, dk_dw = fx, fu
-    sum_dx, sum_dw = dk_dx.copy(), dk_dw.copy()
-    for weight, fraction in ((2, 0.5), (2, 0.5), (1, 1.0)):
-        k, fx, fu = stage(x + fraction * dt * k)
-        dk_dx = fx @ (identity + fraction * dt * dk_dx)
-        dk_dw = fx @ (fraction * dt * dk_dw) + fu
-        sum_dx += weight * dk_dx
-        sum_dw += weight * dk_dw
-    return identity + dt / 6 * sum_dx, dt / 6 * sum_dw
+    dynamics = _dynamics(params, variant)
+    x, torque, lead = _stacked(x, _as_array(u, "u", 2) + _as_array(w, "w", 2))
+    _, F, D = dynamics.step_jacobians(x, torque, dt, method)
+    return F.reshape(*lead, 6, 6), D.reshape(*lead, 6, 2)
 
 
 def _check_sensors(sensor_names: Sequence[str]) -> tuple[str, ...]:

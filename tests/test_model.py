@@ -191,3 +191,38 @@ def test_bad_input_gets_a_clear_error():
         model.measure(x, "psi")
     with pytest.raises(TypeError, match="params"):
         model.continuous_dynamics(x, u, params={"Mv": 352})
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_single_state_and_stacked_paths_agree(method):
+    """One state goes through generated math code, a stack through numpy: same numbers."""
+    rng = np.random.default_rng(7)
+    x = random_states(rng, 3)
+    u = rng.uniform(-10, 10, size=(3, 2))
+    w = np.zeros(2)
+    stacked = model.step_jacobians(x, u, w, 0.03, method=method)
+    for i in range(3):
+        single = model.step_jacobians(x[i], u[i], w, 0.03, method=method)
+        for a, b in zip(single, stacked, strict=True):
+            np.testing.assert_allclose(a, b[i], rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(
+            model.discrete_step(x[i], u[i], w, 0.03, method=method),
+            model.discrete_step(x, u, w, 0.03, method=method)[i],
+            rtol=1e-12,
+            atol=1e-13,
+        )
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_ipy_slip_is_a_steering_torque_of_the_wrong_coriolis_term(variant):
+    """The EKF listing's Ipy where Ipz belongs, seen as an extra steering torque
+    (Ipy - Ipz) (rp/L) phi_dot psi_dot cos(psi)."""
+    p = VehicleParams()
+    rng = np.random.default_rng(8)
+    x = random_states(rng, 5)
+    u = rng.uniform(-10, 10, size=(5, 2))
+    slipped = model.Dynamics(p, variant, ipy_slip=True).f(x, u)
+    extra = (p.Ipy - p.Ipz) * p.rp / p.L * x[:, 5] * x[:, 4] * np.cos(x[:, 3])
+    torque = u + np.stack([np.zeros(5), extra], axis=-1)
+    np.testing.assert_allclose(slipped, model.Dynamics(p, variant).f(x, torque), rtol=1e-12)
+    assert not np.allclose(slipped, model.Dynamics(p, variant).f(x, u))
