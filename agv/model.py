@@ -194,15 +194,6 @@ def _energy_function() -> Callable:
 
 
 @cache
-def _sensor_functions(name: str) -> tuple[Callable, Callable]:
-    from agv import symbolic as sym
-
-    expression = sym.measurement_model(RANGE_SOFTENING)[name]
-    row = [expression.diff(state) for state in sym.STATE]
-    return _lambdify(list(sym.STATE), [expression]), _lambdify(list(sym.STATE), row)
-
-
-@cache
 def _parameter_values(params: VehicleParams) -> tuple[float, ...]:
     return (params.rp, params.L, params.a, params.b, params.Ipy, params.Ipz)
 
@@ -500,23 +491,70 @@ def _check_sensors(sensor_names: Sequence[str]) -> tuple[str, ...]:
     return names
 
 
+@cache
+def _sensor_code(psi_slip: bool, how: str) -> Callable:
+    """Generated outputs of the four sensors and their Jacobian rows (4 + 24 entries)."""
+    from agv import codegen
+    from agv import symbolic as sym
+
+    outputs = sym.measurement_model(RANGE_SOFTENING)
+    if psi_slip:
+        outputs = {**outputs, "psi": sym.psi_dot}
+    values = [outputs[name] for name in SENSOR_NAMES]
+    rows = [value.diff(state) for value in values for state in sym.STATE]
+    return codegen.generate(list(sym.STATE), [*values, *rows], how, "sensors")
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """The four sensors' outputs ``h`` and Jacobian rows ``H``, on stacks of states.
+
+    Like :class:`Dynamics`, for states of shape ``(N, 6)``, generated once from
+    :func:`agv.symbolic.measurement_model`.
+
+    Parameters
+    ----------
+    psi_slip : bool
+        Reproduce the report's EKF listing, whose measurement function gives the encoder
+        the steering *rate* ``psi_dot`` where it measures the steering angle ``psi``.
+    """
+
+    psi_slip: bool = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.psi_slip, bool):
+            raise TypeError(f"psi_slip must be a bool, got {type(self.psi_slip).__name__}")
+
+    def outputs_and_rows(
+        self, x: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """All four outputs, shape (N, 4), and their rows of ``H``, shape (N, 4, 6), in
+        the order of :data:`SENSOR_NAMES`."""
+        if x.shape[0] == 1:
+            entries = np.array(_sensor_code(self.psi_slip, "math")(*x[0].tolist()))[None]
+        else:
+            entries = _sensor_code(self.psi_slip, "numpy")(*x.T).T
+        return entries[:, :4], entries[:, 4:].reshape(-1, 4, 6)
+
+
+def _sensor_columns(x: ArrayLike, sensor_names: Sequence[str]):
+    names = _check_sensors(sensor_names)
+    x = _as_array(x, "x", 6)
+    outputs, rows = Sensors().outputs_and_rows(x.reshape(-1, 6))
+    return [SENSOR_NAMES.index(name) for name in names], outputs, rows, x.shape[:-1]
+
+
 def measure(x: ArrayLike, sensor_names: Sequence[str]) -> NDArray[np.float64]:
     """Noise-free outputs of the named sensors, shape (..., len(sensor_names)).
 
     ``"phi_dot"`` (gyroscope), ``"psi"`` (encoder), ``"x"`` and ``"d_a"`` (lidar). The
     range ``d_a`` is softened by :data:`RANGE_SOFTENING` so that it is smooth at the origin.
     """
-    names = _check_sensors(sensor_names)
-    x = _as_array(x, "x", 6)
-    columns = [x[..., i] for i in range(6)]
-    outputs = [_evaluate(_sensor_functions(n)[0], columns, (1,))[..., 0] for n in names]
-    return np.stack(outputs, axis=-1) if outputs else np.zeros((*x.shape[:-1], 0))
+    index, outputs, _, lead = _sensor_columns(x, sensor_names)
+    return outputs[:, index].reshape(*lead, len(index))
 
 
 def measurement_jacobian(x: ArrayLike, sensor_names: Sequence[str]) -> NDArray[np.float64]:
     """``H = dh/dx`` of :func:`measure`, shape (..., len(sensor_names), 6)."""
-    names = _check_sensors(sensor_names)
-    x = _as_array(x, "x", 6)
-    columns = [x[..., i] for i in range(6)]
-    rows = [_evaluate(_sensor_functions(n)[1], columns, (6,)) for n in names]
-    return np.stack(rows, axis=-2) if rows else np.zeros((*x.shape[:-1], 0, 6))
+    index, _, rows, lead = _sensor_columns(x, sensor_names)
+    return rows[:, index].reshape(*lead, len(index), 6)
