@@ -1,0 +1,27 @@
+"""The estimators: extended and unscented Kalman filters, and their RTS smoothers.
+
+Each is a function of (measurements, scenario, initial mean, settings) that returns a
+result object (:mod:`agv.filters.result`); the same call filters one run or a batch of
+runs of one scenario. :mod:`agv.filters.timeline` says when the filters predict and update,
+:mod:`agv.filters.system` what model they use.
+"""
+
+from agv.filters.ekf import ekf
+from agv.filters.result import Events, FilterResult, SmootherResult
+from agv.filters.smoother import rts, urts
+from agv.filters.system import SLIPS, AgvSystem, LinearSystem
+from agv.filters.timeline import TIMINGS, build_timeline
+
+__all__ = [
+    "SLIPS",
+    "TIMINGS",
+    "AgvSystem",
+    "Events",
+    "FilterResult",
+    "LinearSystem",
+    "SmootherResult",
+    "build_timeline",
+    "ekf",
+    "rts",
+    "urts",
+]

@@ -1,0 +1,178 @@
+"""When a filter predicts and when it updates: the events of one scenario's measurements.
+
+The truth holds the input noise ``w_k`` constant over each grid step ``[t_k, t_(k+1))``
+of the scenario (0.05 s), and the nominal torques change at the input profile's own edges
+(the steering pulse starts at 0.58 s). The filters walk a list of *events*:
+
+* every grid time ``t_k`` is an event: the noise of the step that starts there, ``w_k``,
+  enters the filter's state as a fresh ``N(0, Q)`` variable (and the previous step's noise,
+  which nothing later depends on, leaves it);
+* with ``timing="exact"`` every sample time inside a step is an event too, at which the
+  joint distribution of the state and that step's noise is updated; the prediction from
+  one event to the next is cut at the input profile's edges, each piece with its own
+  nominal torque;
+* with ``timing="tick"``, the report's scheme, the events are the grid times only, each
+  sample is used at the first grid time at or after its own time, and the nominal torque of
+  a step is the profile's value at the step's start (``Run.u_nominal``).
+
+Samples that share an event form one stacked update.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agv.measurements import Measurements
+from agv.scenario import TIME_TOLERANCE, Scenario
+
+Timing = Literal["exact", "tick"]
+TIMINGS = ("exact", "tick")
+
+
+@dataclass(frozen=True, eq=False)
+class Event:
+    """One event of a :class:`Timeline`.
+
+    Attributes
+    ----------
+    time : float
+        When, s.
+    fresh_noise : bool
+        Whether it is a grid time, where a new step's input noise enters.
+    pieces : tuple of (float, numpy.ndarray)
+        The prediction from the previous event: durations, s, and nominal torques (2,),
+        N m, of the pieces into which the input profile's edges cut it; empty for the first.
+    records : numpy.ndarray of int
+        Indices into the measurement stream of the samples used here.
+    sensors : tuple of str
+        Their sensors.
+    variances : numpy.ndarray
+        Their noise variances, from the scenario's sensors.
+    """
+
+    time: float
+    fresh_noise: bool
+    pieces: tuple[tuple[float, NDArray[np.float64]], ...]
+    records: NDArray[np.int64]
+    sensors: tuple[str, ...]
+    variances: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class Timeline:
+    """The events of a filter run, in time order.
+
+    Attributes
+    ----------
+    timing : {"exact", "tick"}
+    events : tuple of Event
+    grid_events : numpy.ndarray of int, shape (K + 1,)
+        Index of the event at each grid time of the scenario.
+    """
+
+    timing: Timing
+    events: tuple[Event, ...]
+    grid_events: NDArray[np.int64]
+
+    @property
+    def times(self) -> NDArray[np.float64]:
+        """Event times, s."""
+        return np.array([event.time for event in self.events])
+
+    @property
+    def fresh_noise(self) -> NDArray[np.bool_]:
+        """Which events are grid times."""
+        return np.array([event.fresh_noise for event in self.events])
+
+    @property
+    def max_records(self) -> int:
+        """The largest number of samples of one event."""
+        return max((event.records.size for event in self.events), default=0)
+
+
+def build_timeline(scenario: Scenario, measurements: Measurements, timing: Timing) -> Timeline:
+    """The events at which a filter of ``scenario`` processes ``measurements``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Gives the grid, the input profile and the sensors' variances.
+    measurements : Measurements
+        The samples (one run or a batch; only the times and sensors matter here).
+    timing : {"exact", "tick"}
+        See the module's docstring.
+
+    Returns
+    -------
+    Timeline
+
+    Raises
+    ------
+    ValueError
+        If ``timing`` is unknown, a sample comes from a sensor the scenario does not have,
+        or a sample time lies outside the scenario's ``[0, duration]``.
+    """
+    if timing not in TIMINGS:
+        raise ValueError(f"timing must be one of {TIMINGS}, got {timing!r}")
+    grid = scenario.grid
+    times = _snapped_sample_times(measurements.times, grid)
+    variance = {sensor.name: sensor.variance for sensor in scenario.sensors}
+    unknown = sorted(set(measurements.sensors.tolist()) - set(variance))
+    if unknown:
+        raise ValueError(
+            f"measurements: sensors {unknown} are not in the scenario {scenario.name!r}"
+        )
+    if timing == "tick":
+        event_times = grid
+        # Each sample goes to the first grid time at or after it.
+        assigned = np.searchsorted(grid, times, side="left")
+    else:
+        event_times = np.union1d(grid, times)
+        assigned = np.searchsorted(event_times, times, side="left")
+    edges = scenario.inputs.breakpoints
+    is_grid = np.isin(event_times, grid)
+    events = []
+    for j, time in enumerate(event_times):
+        records = np.flatnonzero(assigned == j)
+        sensors = tuple(measurements.sensors[records].tolist())
+        events.append(
+            Event(
+                time=float(time),
+                fresh_noise=bool(is_grid[j]),
+                pieces=() if j == 0 else _pieces(scenario, event_times[j - 1], time, edges, timing),
+                records=records,
+                sensors=sensors,
+                variances=np.array([variance[name] for name in sensors]),
+            )
+        )
+    return Timeline(timing, tuple(events), np.flatnonzero(is_grid))
+
+
+def _snapped_sample_times(times: NDArray[np.float64], grid: NDArray[np.float64]) -> NDArray:
+    """Sample times, with those within TIME_TOLERANCE of a grid time moved onto it."""
+    if times.size and (times[0] < -TIME_TOLERANCE or times[-1] > grid[-1] + TIME_TOLERANCE):
+        raise ValueError(
+            f"measurements: sample times must lie in the scenario's [0, {grid[-1]}] s, got "
+            f"[{times[0]}, {times[-1]}]"
+        )
+    nearest = np.clip(np.searchsorted(grid, times), 1, grid.size - 1)
+    nearest = np.where(
+        np.abs(grid[nearest - 1] - times) <= np.abs(grid[nearest] - times), nearest - 1, nearest
+    )
+    close = np.abs(grid[nearest] - times) <= TIME_TOLERANCE
+    return np.where(close, grid[nearest], times)
+
+
+def _pieces(
+    scenario: Scenario, start: float, end: float, edges: NDArray[np.float64], timing: Timing
+) -> tuple[tuple[float, NDArray[np.float64]], ...]:
+    """The prediction from ``start`` to ``end`` cut at the input edges inside it."""
+    if timing == "tick":
+        return ((float(end - start), scenario.inputs(start)),)
+    cuts = [start, *edges[(edges > start) & (edges < end)], end]
+    return tuple((float(b - a), scenario.inputs(a)) for a, b in itertools.pairwise(cuts))
