@@ -1,0 +1,198 @@
+"""The package's EKF against one assembled from filterpy's ExtendedKalmanFilter.
+
+On the case study in the report's tick timing the two must agree on the grid: the
+package's filter walks its own event timeline with the input noise carried in an
+augmented eight-state vector; the peer (``benchmarks/peers.py``) is filterpy's six-state
+EKF with ``Q_k = D Q D^T``, given the package's public f, F, D, h and H, on a schedule
+built here from the run alone. Equal estimates mean the timeline, the augmentation, the
+stacked updates, the angle wrapping and the Joseph form are all what the report's scheme
+says they are.
+
+Tolerances: the state to 1e-9 (absolute, in m, rad, rad/s; the positions reach about
+11 m), each covariance to 1e-9 of its largest entry. The filters differ in round-off
+only (filterpy inverts S and does not symmetrise), and measured differences are about
+1e-14 for both.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import peers
+import pytest
+from numpy.typing import NDArray
+
+import agv
+from agv import model
+from agv.filters import FilterResult, build_timeline, ekf
+from agv.simulation import Run
+
+TOLERANCE = 1e-9
+Array = NDArray[np.float64]
+METHODS = ["euler", "rk4"]
+
+
+@pytest.fixture(scope="module")
+def scenario() -> agv.scenario.Scenario:
+    return agv.case_study()
+
+
+@pytest.fixture(scope="module")
+def run(scenario) -> Run:
+    return agv.simulate(scenario, 3)
+
+
+def tick_steps(run: Run, values: NDArray[np.float64] | None = None) -> list[peers.Step]:
+    """The report's schedule on the run's grid, built from the run alone.
+
+    Step ``k`` predicts from ``t_(k-1)`` to ``t_k`` with the nominal torque at ``t_(k-1)``
+    (``Run.u_nominal``) and then uses every sample whose time lies in ``(t_(k-1), t_k]``;
+    the samples at ``t = 0`` are used at ``t = 0``, before any prediction.
+    """
+    measurements = run.measurements
+    values = measurements.values if values is None else values
+    variance = {sensor.name: sensor.variance for sensor in run.scenario.sensors}
+    steps = []
+    for k, time in enumerate(run.t):
+        after = measurements.times > run.t[k - 1] if k else np.ones(len(measurements), bool)
+        chosen = np.flatnonzero(after & (measurements.times <= time))
+        sensors = tuple(measurements.sensors[chosen].tolist())
+        steps.append(
+            peers.Step(
+                pieces=() if k == 0 else ((float(time - run.t[k - 1]), run.u_nominal[k - 1]),),
+                fresh_noise=True,
+                sensors=sensors,
+                values=values[chosen],
+                variances=np.array([variance[name] for name in sensors]),
+            )
+        )
+    return steps
+
+
+def assert_equal_on_grid(
+    x: NDArray[np.float64], P: NDArray[np.float64], means: NDArray, covariances: NDArray
+) -> None:
+    """The estimates agree: states to TOLERANCE, covariances to TOLERANCE of their size."""
+    assert x.shape == means.shape
+    assert P.shape == covariances.shape
+    np.testing.assert_allclose(x, means, rtol=0, atol=TOLERANCE)
+    scale = np.abs(covariances).max(axis=(1, 2), keepdims=True)
+    assert np.all(np.abs(P - covariances) <= TOLERANCE * scale)
+
+
+def package_ekf(run: Run, **settings) -> FilterResult:
+    return ekf(
+        run.measurements, run.scenario, run.x0_estimate, timing="tick", gate=None, **settings
+    )
+
+
+def test_the_schedule_uses_every_sample_once(run):
+    steps = tick_steps(run)
+    assert len(steps) == run.t.size
+    assert sum(len(step.sensors) for step in steps) == len(run.measurements)
+    # The 0.08 s encoder's samples wait for the next grid time: at 0.1 s the step has
+    # the encoder's 0.08 s sample beside the gyroscope's and the lidar's at 0.1 s.
+    assert sorted(steps[2].sensors) == sorted(("psi", "phi_dot", "x", "d_a"))
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_ekf_equals_filterpy_in_tick_timing(run, method):
+    scenario = run.scenario
+    result = package_ekf(run, method=method)
+    means, covariances = peers.filterpy_ekf(
+        tick_steps(run),
+        run.x0_estimate,
+        scenario.P0,
+        scenario.input_noise_cov,
+        peers.package_model(scenario.params, method),
+        augmented=False,
+    )
+    assert_equal_on_grid(result.x, result.P, means, covariances)
+
+
+def slipped_model(params: agv.VehicleParams, method: model.Method) -> peers.PeerModel:
+    """The report's EKF listing: ``Ipy`` for ``Ipz`` in its steering equation, and the
+    encoder's ``h`` returning ``psi_dot`` (state 4) where it measures ``psi``."""
+    dynamics = model.Dynamics(params, "report", ipy_slip=True)
+
+    def step(x: Array, u: Array, w: Array, h: float) -> Array:
+        return dynamics.step(x[None], (u + w)[None], h, method)[0]
+
+    def jacobians(x: Array, u: Array, w: Array, h: float) -> tuple[Array, Array]:
+        _, F, D = dynamics.step_jacobians(x[None], (u + w)[None], h, method)
+        return F[0], D[0]
+
+    def measure(x: Array, sensors: Sequence[str]) -> Array:
+        return np.array(
+            [x[4] if name == "psi" else model.measure(x, [name])[0] for name in sensors]
+        )
+
+    def measurement_jacobian(x: Array, sensors: Sequence[str]) -> Array:
+        rows = [
+            np.eye(6)[4] if name == "psi" else model.measurement_jacobian(x, [name])[0]
+            for name in sensors
+        ]
+        return np.array(rows)
+
+    return peers.PeerModel(step, jacobians, measure, measurement_jacobian)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_ekf_with_the_reports_slips_equals_filterpy(run, method):
+    scenario = run.scenario
+    result = package_ekf(run, method=method, variant="report", slips=("psi_dot", "ipy"))
+    means, covariances = peers.filterpy_ekf(
+        tick_steps(run),
+        run.x0_estimate,
+        scenario.P0,
+        scenario.input_noise_cov,
+        slipped_model(scenario.params, method),
+        augmented=False,
+    )
+    assert_equal_on_grid(result.x, result.P, means, covariances)
+    # The slips matter: without them the report's equations give another estimate.
+    plain = package_ekf(run, method=method, variant="report")
+    assert np.abs(plain.x - result.x).max() > 1e-2
+
+
+def test_ekf_of_a_batch_equals_filterpy_run_by_run(scenario, run):
+    other = agv.simulate(scenario, 4)
+    batch = agv.measurements.Measurements.stack([run.measurements, other.measurements])
+    x0 = np.stack([run.x0_estimate, other.x0_estimate])
+    result = ekf(batch, scenario, x0, timing="tick", gate=None)
+    for index, single in enumerate((run, other)):
+        means, covariances = peers.filterpy_ekf(
+            tick_steps(single, batch.values[index]),
+            x0[index],
+            scenario.P0,
+            scenario.input_noise_cov,
+            peers.package_model(scenario.params, "rk4"),
+            augmented=False,
+        )
+        assert_equal_on_grid(result.x[index], result.P[index], means, covariances)
+
+
+def test_ekf_equals_filterpy_with_the_augmented_state_in_exact_timing(scenario, run):
+    # Here the steps come from the package's own timeline: what is checked is the
+    # filtering over it, with the step's noise in an eight-state filterpy EKF (the
+    # benchmark's peer), at every event, not only on the grid.
+    result = ekf(run.measurements, scenario, run.x0_estimate, gate=None)
+    timeline = build_timeline(scenario, run.measurements, "exact")
+    assert len(timeline.events) > run.t.size
+    means, covariances = peers.filterpy_ekf(
+        peers.steps_from_timeline(timeline, run.measurements.values),
+        run.x0_estimate,
+        scenario.P0,
+        scenario.input_noise_cov,
+        peers.package_model(scenario.params, "rk4"),
+        augmented=True,
+    )
+    events = result.events
+    assert_equal_on_grid(events.filtered_mean, events.filtered_cov, means, covariances)
+
+
+def test_the_hand_typed_model_equals_the_package(scenario):
+    # The benchmark's plain-numpy equations of motion, typed from the book's equations,
+    # against the ones generated from the symbolic derivation.
+    assert peers.hand_model_error(scenario.params) < 1e-12
