@@ -1,0 +1,142 @@
+"""Two identities of the filters: a batch is its runs, and exact timing on the grid is tick.
+
+* A batch of five runs, filtered and smoothed in one call, equals the five runs filtered
+  and smoothed one by one, to 1e-12: states absolute, covariances relative to the largest
+  entry of the *filtered* covariance at that time. The two take different code (a single
+  state goes through the generated ``math`` programs, a stack through the ``numpy`` ones),
+  so they differ by round-off. The smoother's covariance ``P^s = P + G (P^s_+ - P^-_+) G^T``
+  is a difference of terms of the size of the filtered ``P``; in the first seconds it is
+  about 5000 times smaller than they are (2e-2 against 5e-6), so its round-off is some
+  1e-16 of the filtered ``P``, but 1e-11 of its own size (measured: 1.2e-11). Measured
+  against the filtered ``P`` both passes agree to about 3e-15.
+* When every sample time and every edge of the nominal input lies on the 0.05 s grid,
+  exact timing has nothing to do that tick timing does not: the two give the same
+  estimates. On the case study (a 0.08 s encoder, a pulse starting at 0.58 s) they differ.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+import agv
+from agv import filters
+from agv.measurements import Measurements
+from agv.scenario import InputProfile, Scenario, Sensor
+
+RUNS = 5
+TOLERANCE = 1e-12
+
+#: The unscented filter and smoother, once the package has them.
+UNSCENTED = getattr(filters, "ukf", None)
+needs_ukf = pytest.mark.skipif(UNSCENTED is None, reason="agv.filters has no ukf yet")
+
+
+def assert_same(
+    x: NDArray, P: NDArray, x_ref: NDArray, P_ref: NDArray, P_scale: NDArray | None = None
+) -> None:
+    """States to TOLERANCE, each covariance to TOLERANCE of the largest entry of
+    ``P_scale`` at its time (by default ``P_ref``)."""
+    assert x.shape == x_ref.shape
+    assert P.shape == P_ref.shape
+    np.testing.assert_allclose(x, x_ref, rtol=0, atol=TOLERANCE)
+    scale = np.abs(P_ref if P_scale is None else P_scale).max(axis=(-2, -1), keepdims=True)
+    assert np.all(np.abs(P - P_ref) <= TOLERANCE * scale)
+
+
+@pytest.fixture(scope="module")
+def case_runs() -> list:
+    scenario = agv.case_study()
+    return [agv.simulate(scenario, seed) for seed in range(10, 10 + RUNS)]
+
+
+def filter_and_smooth(name: str):
+    """``(filter, smoother)`` by name: the EKF with RTS, or the UKF with URTS."""
+    if name == "ekf":
+        return filters.ekf, filters.rts
+    return UNSCENTED, filters.urts
+
+
+@pytest.mark.parametrize(
+    "name", ["ekf", pytest.param("ukf", marks=needs_ukf)], ids=["ekf+rts", "ukf+urts"]
+)
+@pytest.mark.parametrize("timing", ["exact", "tick"])
+def test_a_batch_equals_its_runs_one_by_one(case_runs, name, timing):
+    run_filter, smooth = filter_and_smooth(name)
+    scenario = case_runs[0].scenario
+    batch = Measurements.stack([run.measurements for run in case_runs])
+    x0 = np.stack([run.x0_estimate for run in case_runs])
+    filtered = run_filter(batch, scenario, x0, timing=timing)
+    smoothed = smooth(filtered)
+    assert filtered.x.shape == (RUNS, scenario.grid.size, 6)
+    for index, run in enumerate(case_runs):
+        single = run_filter(run.measurements, scenario, run.x0_estimate, timing=timing)
+        assert_same(filtered.x[index], filtered.P[index], single.x, single.P)
+        single_smoothed = smooth(single)
+        assert_same(
+            smoothed.x[index], smoothed.P[index], single_smoothed.x, single_smoothed.P, single.P
+        )
+        # The innovations too: the same samples, used or gated the same way.
+        np.testing.assert_array_equal(filtered.events.used[index], single.events.used)
+        np.testing.assert_allclose(
+            filtered.events.nis[index], single.events.nis, rtol=1e-9, atol=TOLERANCE
+        )
+
+
+def on_grid_scenario() -> Scenario:
+    """Sensors with periods that are multiples of 0.05 s and a steering pulse with its
+    edges on the 0.05 s grid: 0.6 s and 1.85 s."""
+    case = agv.case_study()
+    return Scenario(
+        name="on-grid",
+        description="every sample time and input edge on the 0.05 s grid",
+        duration=10.0,
+        inputs=InputProfile.pulses(10.0, ((0.6, 1.85, 0.05),)),
+        input_noise_cov=case.input_noise_cov,
+        sensors=(
+            Sensor("phi_dot", 0.1, 9e-4),
+            Sensor("psi", 0.15, 4e-4),
+            Sensor("x", 0.05, 1e-4),
+            Sensor("d_a", 0.2, 1e-4),
+        ),
+        x0=case.x0,
+        P0=case.P0,
+    )
+
+
+@pytest.fixture(scope="module")
+def grid_run():
+    return agv.simulate(on_grid_scenario(), 7)
+
+
+@pytest.mark.parametrize(
+    "name", ["ekf", pytest.param("ukf", marks=needs_ukf)], ids=["ekf+rts", "ukf+urts"]
+)
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_exact_timing_equals_tick_timing_when_everything_is_on_the_grid(grid_run, name, method):
+    run_filter, smooth = filter_and_smooth(name)
+    scenario = grid_run.scenario
+    timeline = filters.build_timeline(scenario, grid_run.measurements, "exact")
+    assert timeline.times.size == scenario.grid.size  # no event between grid times
+    assert np.isin(scenario.inputs.breakpoints, scenario.grid).all()
+    results = {
+        timing: run_filter(
+            grid_run.measurements, scenario, grid_run.x0_estimate, method=method, timing=timing
+        )
+        for timing in ("exact", "tick")
+    }
+    assert_same(results["exact"].x, results["exact"].P, results["tick"].x, results["tick"].P)
+    exact, tick = smooth(results["exact"]), smooth(results["tick"])
+    assert_same(exact.x, exact.P, tick.x, tick.P, results["tick"].P)
+
+
+@pytest.mark.parametrize("name", ["ekf", pytest.param("ukf", marks=needs_ukf)], ids=["ekf", "ukf"])
+def test_exact_and_tick_timing_differ_on_the_case_study(case_runs, name):
+    run_filter, _ = filter_and_smooth(name)
+    run = case_runs[0]
+    exact, tick = (
+        run_filter(run.measurements, run.scenario, run.x0_estimate, timing=timing)
+        for timing in ("exact", "tick")
+    )
+    assert np.abs(exact.x - tick.x).max() > 1e-3
