@@ -11,6 +11,7 @@ from agv.filters.result import Events, FilterResult, SmootherResult
 from agv.filters.smoother import rts, urts
 from agv.filters.system import SLIPS, AgvSystem, LinearSystem
 from agv.filters.timeline import TIMINGS, build_timeline
+from agv.filters.ukf import ukf
 
 __all__ = [
     "SLIPS",
@@ -23,5 +24,6 @@ __all__ = [
     "build_timeline",
     "ekf",
     "rts",
+    "ukf",
     "urts",
 ]

@@ -171,27 +171,31 @@ def _update(
     n = system.state_size
     sensors = event.sensors
     angle_rows = tuple(i for i, name in enumerate(sensors) if name in system.angle_sensors)
+    noise = np.diag(event.variances)
     prior = mean[:, :n]
     point = prior
-    H = np.zeros((mean.shape[0], len(sensors), mean.shape[1]))
     first = used = rejected = None
     for iteration in range(iterations):
-        H[:, :, :n] = system.measurement_jacobian(point, sensors)
-        residual = wrap_columns(values - system.measure(point, sensors), angle_rows)
+        outputs, rows = system.measure_and_jacobian(point, sensors)
+        H = np.zeros((mean.shape[0], len(sensors), mean.shape[1]))
+        H[:, :, :n] = rows
+        residual = wrap_columns(values - outputs, angle_rows)
         if iteration:
-            residual = residual - np.einsum("rkn,rn->rk", H[:, :, :n], prior - point)
+            residual = residual - (rows @ (prior - point)[:, :, None])[:, :, 0]
         cross = cov @ np.swapaxes(H, 1, 2)
-        innovation_cov = H @ cross + np.diag(event.variances)
+        innovation_cov = H @ cross + noise
         if used is None:
             used, rejected = select_samples(
                 values, residual, innovation_cov, problem.gate_threshold
             )
         correction = correct(
-            mean, cov, residual, cross, innovation_cov, event.variances, used, rejected, H.copy()
+            mean, cov, residual, cross, innovation_cov, event.variances, used, rejected, H
         )
         if first is None:
             first = correction
         point = correction.mean[:, :n]
+    if iterations == 1:
+        return correction
     # The innovation statistics are those of the prediction, before any iteration.
     return dataclasses.replace(
         correction,

@@ -8,6 +8,7 @@ Every function takes arrays with a leading runs axis ``R``: means ``(R, n)``, co
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,8 +79,7 @@ def select_samples(
     if np.isinf(threshold):
         return present, np.zeros_like(present)
     variance = np.diagonal(innovation_cov, axis1=-2, axis2=-1)
-    with np.errstate(invalid="ignore"):
-        rejected = present & (innovation**2 > threshold * variance)
+    rejected = present & (innovation**2 > threshold * variance)  # False where NaN
     return present & ~rejected, rejected
 
 
@@ -136,15 +136,15 @@ def correct(
     # One solve gives K^T = S^-1 C^T and S^-1 z~.
     right = np.concatenate([np.swapaxes(cross_cov, 1, 2), innovation[:, :, None]], axis=2)
     solved = np.linalg.solve(innovation_cov, right)
-    gain = np.swapaxes(solved[:, :, :-1], 1, 2)
-    updated_mean = mean + np.einsum("rnk,rk->rn", gain, innovation)
+    gain_t = solved[:, :, :-1]
+    gain = np.swapaxes(gain_t, 1, 2)
+    updated_mean = mean + (gain @ innovation[:, :, None])[:, :, 0]
     if joseph_H is None:
-        updated_cov = cov - gain @ innovation_cov @ np.swapaxes(gain, 1, 2)
+        updated_cov = cov - gain @ (innovation_cov @ gain_t)
     else:
-        keep = np.eye(mean.shape[1]) - gain @ joseph_H
-        noise = (gain * variances) @ np.swapaxes(gain, 1, 2)
-        updated_cov = keep @ cov @ np.swapaxes(keep, 1, 2) + noise
-    nis = np.einsum("rk,rk->r", innovation, solved[:, :, -1])
+        keep = _identity(mean.shape[1]) - gain @ joseph_H
+        updated_cov = keep @ cov @ np.swapaxes(keep, 1, 2) + (gain * variances) @ gain_t
+    nis = (innovation[:, None, :] @ solved[:, :, -1:])[:, 0, 0]
     return Correction(
         mean=updated_mean,
         cov=symmetrize(updated_cov),
@@ -155,6 +155,13 @@ def correct(
         rejected=rejected,
         nis=nis,
     )
+
+
+@cache
+def _identity(size: int) -> NDArray[np.float64]:
+    identity = np.eye(size)
+    identity.setflags(write=False)
+    return identity
 
 
 def square_root(cov: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cache, cached_property
 from typing import Literal, Protocol
 
 import numpy as np
@@ -51,6 +51,10 @@ class System(Protocol):
     def measure(self, x: NDArray, sensors: tuple[str, ...]) -> NDArray: ...
 
     def measurement_jacobian(self, x: NDArray, sensors: tuple[str, ...]) -> NDArray: ...
+
+    def measure_and_jacobian(
+        self, x: NDArray, sensors: tuple[str, ...]
+    ) -> tuple[NDArray, NDArray]: ...
 
 
 def check_slips(slips: Collection[str]) -> frozenset[str]:
@@ -115,10 +119,16 @@ class AgvSystem:
 
     def measurement_jacobian(self, x: NDArray, sensors: tuple[str, ...]) -> NDArray:
         """Rows of ``H`` for ``sensors``, shape (N, len(sensors), 6)."""
-        _, rows = self._sensors.outputs_and_rows(x)
-        return rows[:, _columns(sensors)]
+        return self.measure_and_jacobian(x, sensors)[1]
+
+    def measure_and_jacobian(self, x: NDArray, sensors: tuple[str, ...]) -> tuple[NDArray, NDArray]:
+        """:meth:`measure` and :meth:`measurement_jacobian` in one evaluation."""
+        outputs, rows = self._sensors.outputs_and_rows(x)
+        columns = _columns(sensors)
+        return outputs[:, columns], rows[:, columns]
 
 
+@cache
 def _columns(sensors: tuple[str, ...]) -> list[int]:
     return [model.SENSOR_NAMES.index(name) for name in sensors]
 
@@ -209,6 +219,9 @@ class LinearSystem:
     def measurement_jacobian(self, x: NDArray, sensors: tuple[str, ...]) -> NDArray:
         rows = self.measurement_matrix(sensors)
         return np.broadcast_to(rows, (x.shape[0], *rows.shape))
+
+    def measure_and_jacobian(self, x: NDArray, sensors: tuple[str, ...]) -> tuple[NDArray, NDArray]:
+        return self.measure(x, sensors), self.measurement_jacobian(x, sensors)
 
 
 def as_matrix(value: ArrayLike, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:

@@ -134,17 +134,19 @@ def build_timeline(scenario: Scenario, measurements: Measurements, timing: Timin
     else:
         event_times = np.union1d(grid, times)
         assigned = np.searchsorted(event_times, times, side="left")
-    edges = scenario.inputs.breakpoints
     is_grid = np.isin(event_times, grid)
+    pieces = _pieces(scenario, event_times, timing)
+    # The records of each event: 'assigned' is sorted, so each event's are one slice.
+    bounds = np.searchsorted(assigned, np.arange(event_times.size + 1))
     events = []
     for j, time in enumerate(event_times):
-        records = np.flatnonzero(assigned == j)
+        records = np.arange(bounds[j], bounds[j + 1])
         sensors = tuple(measurements.sensors[records].tolist())
         events.append(
             Event(
                 time=float(time),
                 fresh_noise=bool(is_grid[j]),
-                pieces=() if j == 0 else _pieces(scenario, event_times[j - 1], time, edges, timing),
+                pieces=pieces[j],
                 records=records,
                 sensors=sensors,
                 variances=np.array([variance[name] for name in sensors]),
@@ -169,10 +171,21 @@ def _snapped_sample_times(times: NDArray[np.float64], grid: NDArray[np.float64])
 
 
 def _pieces(
-    scenario: Scenario, start: float, end: float, edges: NDArray[np.float64], timing: Timing
-) -> tuple[tuple[float, NDArray[np.float64]], ...]:
-    """The prediction from ``start`` to ``end`` cut at the input edges inside it."""
-    if timing == "tick":
-        return ((float(end - start), scenario.inputs(start)),)
-    cuts = [start, *edges[(edges > start) & (edges < end)], end]
-    return tuple((float(b - a), scenario.inputs(a)) for a, b in itertools.pairwise(cuts))
+    scenario: Scenario, event_times: NDArray[np.float64], timing: Timing
+) -> list[tuple[tuple[float, NDArray[np.float64]], ...]]:
+    """The prediction into each event, cut at the input edges inside it (none into the
+    first event)."""
+    starts, ends = event_times[:-1], event_times[1:]
+    nominal = scenario.inputs(starts)
+    edges = scenario.inputs.breakpoints
+    pieces: list[tuple[tuple[float, NDArray[np.float64]], ...]] = [()]
+    for start, end, value in zip(starts, ends, nominal, strict=True):
+        inside = edges[(edges > start) & (edges < end)] if timing == "exact" else ()
+        if not len(inside):
+            pieces.append(((float(end - start), value),))
+            continue
+        cuts = [start, *inside, end]
+        pieces.append(
+            tuple((float(b - a), scenario.inputs(a)) for a, b in itertools.pairwise(cuts))
+        )
+    return pieces

@@ -1,0 +1,224 @@
+"""The unscented Kalman filter, on the state augmented with each step's input noise.
+
+The report's UKF augments the state with the torque noise (``n_a = 8``) and pushes
+``2 n_a + 1`` sigma points through the model. Here the augmentation is also what carries
+the noise exactly: inside a grid step the points keep their noise coordinates, so a sample
+inside the step updates the joint distribution of state and noise, and at a grid time the
+noise is replaced by the next step's fresh ``N(0, Q)`` (see :mod:`agv.filters.timeline`).
+
+* Sigma points come from a Cholesky factor of the covariance, or from its symmetric
+  eigen-decomposition when the factor does not exist (counted in the result).
+* All points of all runs go through the model in one vectorised call per piece.
+* Angles are averaged as the weighted mean of their offsets from the central point,
+  wrapped: ``m = X_0 + sum_i W_i wrap(X_i - X_0)``. A bare ``atan2`` of weighted sines
+  and cosines (the report's choice) returns the mean wrapped into ``(-pi, pi]``, which
+  made its heading estimate jump by ``2 pi`` near 25 s, and it is biased when a weight is
+  negative (as ``W_m^(0)`` is for ``alpha < 1``).
+* Every update draws fresh sigma points from the predicted moments.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from agv._checks import positive, real
+from agv.filters.forward import Prediction, forward
+from agv.filters.gaussian import Correction, correct, select_samples, square_root, wrap
+from agv.filters.problem import Problem, prepare
+from agv.filters.result import FilterResult
+from agv.filters.system import Method, System
+from agv.filters.timeline import Event, Timing
+from agv.measurements import Measurements
+from agv.model import Variant
+from agv.scenario import Scenario
+from agv.unscented import UnscentedWeights, unscented_weights
+
+
+def ukf(
+    measurements: Measurements,
+    scenario: Scenario,
+    x0: ArrayLike,
+    *,
+    P0: ArrayLike | None = None,
+    alpha: float = 1.0,
+    beta: float = 2.0,
+    kappa: float = 0.0,
+    method: Method = "rk4",
+    timing: Timing = "exact",
+    variant: Variant = "derived",
+    slips: Collection[str] = (),
+    gate: float | None = 0.999,
+    system: System | None = None,
+) -> FilterResult:
+    """Unscented Kalman filter of one run or of a batch of runs.
+
+    Parameters
+    ----------
+    measurements, scenario, x0, P0, method, timing, variant, slips, gate, system
+        As for :func:`agv.filters.ekf`.
+    alpha, beta, kappa : float
+        The scaled unscented transform's parameters (:func:`agv.unscented.unscented_weights`);
+        the defaults are the report's.
+
+    Returns
+    -------
+    FilterResult
+        With :attr:`~agv.filters.result.FilterResult.sqrt_fallbacks` counting the square
+        roots that needed the eigen-decomposition.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For arguments of the wrong type, shape or value; the message names the argument.
+    """
+    positive(alpha, "alpha")
+    real(beta, "beta")
+    real(kappa, "kappa")
+    problem = prepare(
+        measurements,
+        scenario,
+        x0,
+        P0=P0,
+        method=method,
+        timing=timing,
+        variant=variant,
+        slips=slips,
+        gate=gate,
+        system=system,
+    )
+    weights = unscented_weights(problem.augmented_size, alpha, beta, kappa)
+    fallbacks = np.zeros(problem.runs, dtype=int)
+
+    def sigma_points(mean: NDArray, cov: NDArray) -> tuple[NDArray, NDArray]:
+        root, fallback = square_root(cov)
+        fallbacks[:] += fallback
+        offsets = weights.spread * np.swapaxes(root, 1, 2)
+        offsets = np.concatenate([np.zeros_like(mean)[:, None], offsets, -offsets], axis=1)
+        return mean[:, None, :] + offsets, offsets
+
+    settings = {
+        "method": method,
+        "timing": timing,
+        "variant": variant,
+        "slips": tuple(sorted(slips)),
+        "gate": problem.gate,
+        "alpha": float(alpha),
+        "beta": float(beta),
+        "kappa": float(kappa),
+        "angle_states": problem.system.angle_states,
+    }
+    return forward(
+        problem,
+        "ukf",
+        settings,
+        lambda mean, cov, event: _predict(problem, weights, sigma_points, mean, cov, event),
+        lambda mean, cov, event, values: _update(
+            problem, weights, sigma_points, mean, cov, event, values
+        ),
+        keeps_transition=False,
+        sqrt_fallbacks=lambda: fallbacks.copy(),
+    )
+
+
+def weighted_moments(
+    points: NDArray, weights: UnscentedWeights, angles: tuple[int, ...]
+) -> tuple[NDArray, NDArray]:
+    """Weighted mean of sigma points and their deviations from it, angles wrapped.
+
+    Parameters
+    ----------
+    points : numpy.ndarray, shape (R, 2 n + 1, d)
+        The transformed points, the central one first.
+    weights : UnscentedWeights
+    angles : tuple of int
+        Which of the ``d`` coordinates are angles.
+
+    Returns
+    -------
+    mean : numpy.ndarray, shape (R, d)
+    deviations : numpy.ndarray, shape (R, 2 n + 1, d)
+    """
+    mean = np.einsum("p,rpd->rd", weights.mean, points)
+    if angles:
+        centre = points[:, 0, angles]
+        offsets = wrap(points[:, :, angles] - centre[:, None, :])
+        mean[:, angles] = centre + np.einsum("p,rpd->rd", weights.mean, offsets)
+    deviations = points - mean[:, None, :]
+    if angles:
+        deviations[:, :, angles] = wrap(deviations[:, :, angles])
+    return mean, deviations
+
+
+def _weighted_outer(weights: NDArray, left: NDArray, right: NDArray) -> NDArray:
+    """``sum_i W_i a_i b_i^T`` of every run, shape (R, da, db)."""
+    return np.swapaxes(left * weights[None, :, None], 1, 2) @ right
+
+
+def _predict(
+    problem: Problem,
+    weights: UnscentedWeights,
+    sigma_points,
+    mean: NDArray,
+    cov: NDArray,
+    event: Event,
+) -> Prediction:
+    system = problem.system
+    n = system.state_size
+    runs, size = mean.shape
+    points, offsets = sigma_points(mean, cov)
+    count = points.shape[1]
+    x = points[:, :, :n].reshape(runs * count, n)
+    w = points[:, :, n:].reshape(runs * count, size - n)
+    for duration, nominal in event.pieces:
+        x = system.flow(x, nominal + w, duration)
+    x = x.reshape(runs, count, n)
+    if event.fresh_noise:
+        x_mean, x_dev = weighted_moments(x, weights, system.angle_states)
+        predicted = np.zeros_like(mean)
+        predicted[:, :n] = x_mean
+        deviations = np.zeros_like(points)
+        deviations[:, :, :n] = x_dev
+        predicted_cov = _weighted_outer(weights.covariance, deviations, deviations)
+        predicted_cov[:, n:, n:] = problem.Q
+    else:
+        propagated = np.concatenate([x, points[:, :, n:]], axis=2)
+        predicted, deviations = weighted_moments(propagated, weights, system.angle_states)
+        predicted_cov = _weighted_outer(weights.covariance, deviations, deviations)
+    cross = _weighted_outer(weights.covariance, offsets, deviations)
+    return Prediction(
+        predicted, 0.5 * (predicted_cov + np.swapaxes(predicted_cov, 1, 2)), cross, None
+    )
+
+
+def _update(
+    problem: Problem,
+    weights: UnscentedWeights,
+    sigma_points,
+    mean: NDArray,
+    cov: NDArray,
+    event: Event,
+    values: NDArray,
+) -> Correction:
+    system = problem.system
+    n = system.state_size
+    runs = mean.shape[0]
+    sensors = event.sensors
+    angle_rows = tuple(i for i, name in enumerate(sensors) if name in system.angle_sensors)
+    points, offsets = sigma_points(mean, cov)
+    count = points.shape[1]
+    outputs = system.measure(points[:, :, :n].reshape(runs * count, n), sensors)
+    predicted, deviations = weighted_moments(
+        outputs.reshape(runs, count, len(sensors)), weights, angle_rows
+    )
+    innovation_cov = _weighted_outer(weights.covariance, deviations, deviations) + np.diag(
+        event.variances
+    )
+    cross = _weighted_outer(weights.covariance, offsets, deviations)
+    innovation = values - predicted
+    if angle_rows:
+        innovation[:, angle_rows] = wrap(innovation[:, angle_rows])
+    used, rejected = select_samples(values, innovation, innovation_cov, problem.gate_threshold)
+    return correct(mean, cov, innovation, cross, innovation_cov, event.variances, used, rejected)
