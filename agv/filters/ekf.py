@@ -47,7 +47,7 @@ def ekf(
     timing: Timing = "exact",
     variant: Variant = "derived",
     slips: Collection[str] = (),
-    gate: float | None = 0.999,
+    gate: float | None = None,
     iterations: int = 1,
     system: System | None = None,
 ) -> FilterResult:
@@ -79,7 +79,7 @@ def ekf(
     gate : float or None
         Probability of the chi-square gate on each sample's innovation: a sample outside
         ``chi2.ppf(gate, 1)`` of its innovation variance is rejected (and reported in the
-        result); ``None`` uses every sample.
+        result); ``None`` (the default) uses every sample.
     iterations : int
         Gauss-Newton iterations of each update; 1 is the plain EKF.
     system : System, optional

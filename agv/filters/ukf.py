@@ -50,7 +50,7 @@ def ukf(
     timing: Timing = "exact",
     variant: Variant = "derived",
     slips: Collection[str] = (),
-    gate: float | None = 0.999,
+    gate: float | None = None,
     system: System | None = None,
 ) -> FilterResult:
     """Unscented Kalman filter of one run or of a batch of runs.
