@@ -14,7 +14,9 @@ __version__ = "0.1.0"
 
 _MODULES = (
     "analysis",
+    "codegen",
     "experiments",
+    "filters",
     "measurements",
     "model",
     "params",
@@ -31,6 +33,10 @@ _NAMES = {
     "Sensor": "scenario",
     "case_study": "scenario",
     "validation_cases": "scenario",
+    "ekf": "filters",
+    "rts": "filters",
+    "ukf": "filters",
+    "urts": "filters",
     "Run": "simulation",
     "simulate": "simulation",
 }
