@@ -1,0 +1,67 @@
+"""Errors, RMSE, NEES, chi-square bands and settling times."""
+
+import numpy as np
+import pytest
+
+from agv import evaluation
+
+
+def test_angle_errors_are_taken_on_the_circle():
+    truth = np.zeros((3, 6))
+    estimate = np.zeros((3, 6))
+    estimate[:, 2] = [2 * np.pi + 0.1, -2 * np.pi - 0.2, np.pi - 0.05]
+    estimate[:, 0] = 2 * np.pi  # not an angle: kept
+    error = evaluation.errors(estimate, truth)
+    np.testing.assert_allclose(error[:, 2], [0.1, -0.2, np.pi - 0.05], atol=1e-12)
+    np.testing.assert_allclose(error[:, 0], 2 * np.pi)
+
+
+def test_nees_of_a_diagonal_covariance_is_a_sum_of_squares_over_variances():
+    rng = np.random.default_rng(0)
+    error = rng.normal(size=(4, 5, 6))
+    variances = rng.uniform(0.1, 2.0, size=(4, 5, 6))
+    cov = variances[..., None] * np.eye(6)
+    expected = np.sum(error**2 / variances, axis=-1)
+    np.testing.assert_allclose(evaluation.nees(error, cov), expected, rtol=1e-12)
+    np.testing.assert_allclose(
+        evaluation.normalised_errors(error, cov).sum(axis=-1), expected, rtol=1e-12
+    )
+
+
+def test_nees_of_consistent_gaussian_errors_averages_to_the_dimension():
+    rng = np.random.default_rng(1)
+    root = rng.normal(size=(6, 6))
+    cov = root @ root.T + np.eye(6)
+    error = rng.multivariate_normal(np.zeros(6), cov, size=20000)[None]
+    values = evaluation.nees(error, np.broadcast_to(cov, (1, 20000, 6, 6)))
+    assert abs(values.mean() - 6) < 0.1
+
+
+def test_chi2_band_matches_the_tables():
+    # chi-square with 6 dof: 2.5% and 97.5% quantiles 1.237 and 14.449 (standard tables).
+    np.testing.assert_allclose(evaluation.chi2_band(6, 1), [1.2373, 14.4494], atol=1e-4)
+    # The average of N runs narrows around the dof.
+    lower, upper = evaluation.chi2_band(6, 500)
+    assert 5.2 < lower < 6 < upper < 6.8
+    with pytest.raises(ValueError, match="probability"):
+        evaluation.chi2_band(6, 10, probability=1.5)
+
+
+def test_settling_time_is_when_the_error_stays_inside():
+    t = np.linspace(0, 10, 11)
+    error = np.zeros((11, 6))
+    error[:4, 0] = 1.0  # outside up to t = 3
+    error[7, 1] = -1.0  # outside once at t = 7
+    error[10, 2] = 1.0  # outside at the end
+    settled = evaluation.settling_time(t, error, np.full(6, 0.5))
+    assert settled[0] == 4.0 and settled[1] == 8.0 and np.isnan(settled[2])
+    assert settled[3] == 0.0
+
+
+def test_mismatched_shapes_are_refused():
+    with pytest.raises(ValueError, match="grid"):
+        evaluation.errors(np.zeros((5, 6)), np.zeros((4, 6)))
+    with pytest.raises(ValueError, match="estimate"):
+        evaluation.errors(np.zeros((5, 5)), np.zeros((5, 6)))
+    with pytest.raises(ValueError, match="cov"):
+        evaluation.nees(np.zeros((5, 6)), np.zeros((5, 5, 5)))
