@@ -30,6 +30,12 @@ COLORS = {
     "target": "C2",
     "measurement": "C4",
     "vehicle": "0.35",
+    "ekf": "C0",
+    "iekf": "C9",
+    "rts": "C2",
+    "ukf": "C3",
+    "urts": "C1",
+    "bound": "0.45",
 }
 
 #: Axis labels of the six states, with units.
