@@ -14,7 +14,10 @@ __version__ = "0.1.0"
 
 _MODULES = (
     "analysis",
+    "codegen",
+    "evaluation",
     "experiments",
+    "filters",
     "measurements",
     "model",
     "params",
@@ -31,6 +34,10 @@ _NAMES = {
     "Sensor": "scenario",
     "case_study": "scenario",
     "validation_cases": "scenario",
+    "ekf": "filters",
+    "rts": "filters",
+    "ukf": "filters",
+    "urts": "filters",
     "Run": "simulation",
     "simulate": "simulation",
 }
