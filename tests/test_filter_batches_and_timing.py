@@ -8,7 +8,13 @@
   is a difference of terms of the size of the filtered ``P``; in the first seconds it is
   about 5000 times smaller than they are (2e-2 against 5e-6), so its round-off is some
   1e-16 of the filtered ``P``, but 1e-11 of its own size (measured: 1.2e-11). Measured
-  against the filtered ``P`` both passes agree to about 3e-15.
+  against the filtered ``P`` both passes agree to about 3e-15. The UKF's covariances
+  are held to 1e-11 instead: they are sums of products of sigma-point deviations
+  ``X_i - m``, where the points sit about 11 m from the origin and spread about 1e-3 m
+  late in the run, so each deviation carries a relative round-off of about
+  ``eps |x| / sigma = 2.2e-16 * 11 / 1e-3 = 2.4e-12``, and two code paths that differ in
+  the last bit of the points differ by that much (measured: 3.0e-12; the states agree to
+  7e-14).
 * When every sample time and every edge of the nominal input lies on the 0.05 s grid,
   exact timing has nothing to do that tick timing does not: the two give the same
   estimates. On the case study (a 0.08 s encoder, a pulse starting at 0.58 s) they differ.
@@ -27,6 +33,8 @@ from agv.scenario import InputProfile, Scenario, Sensor
 
 RUNS = 5
 TOLERANCE = 1e-12
+#: Relative tolerance of the covariances of each filter (see the module's docstring).
+COVARIANCE_TOLERANCE = {"ekf": 1e-12, "ukf": 1e-11}
 
 #: The unscented filter and smoother, once the package has them.
 UNSCENTED = getattr(filters, "ukf", None)
@@ -34,15 +42,20 @@ needs_ukf = pytest.mark.skipif(UNSCENTED is None, reason="agv.filters has no ukf
 
 
 def assert_same(
-    x: NDArray, P: NDArray, x_ref: NDArray, P_ref: NDArray, P_scale: NDArray | None = None
+    x: NDArray,
+    P: NDArray,
+    x_ref: NDArray,
+    P_ref: NDArray,
+    P_scale: NDArray | None = None,
+    relative: float = TOLERANCE,
 ) -> None:
-    """States to TOLERANCE, each covariance to TOLERANCE of the largest entry of
+    """States to TOLERANCE, each covariance to ``relative`` times the largest entry of
     ``P_scale`` at its time (by default ``P_ref``)."""
     assert x.shape == x_ref.shape
     assert P.shape == P_ref.shape
     np.testing.assert_allclose(x, x_ref, rtol=0, atol=TOLERANCE)
     scale = np.abs(P_ref if P_scale is None else P_scale).max(axis=(-2, -1), keepdims=True)
-    assert np.all(np.abs(P - P_ref) <= TOLERANCE * scale)
+    assert np.all(np.abs(P - P_ref) <= relative * scale)
 
 
 @pytest.fixture(scope="module")
@@ -72,10 +85,16 @@ def test_a_batch_equals_its_runs_one_by_one(case_runs, name, timing):
     assert filtered.x.shape == (RUNS, scenario.grid.size, 6)
     for index, run in enumerate(case_runs):
         single = run_filter(run.measurements, scenario, run.x0_estimate, timing=timing)
-        assert_same(filtered.x[index], filtered.P[index], single.x, single.P)
+        relative = COVARIANCE_TOLERANCE[name]
+        assert_same(filtered.x[index], filtered.P[index], single.x, single.P, relative=relative)
         single_smoothed = smooth(single)
         assert_same(
-            smoothed.x[index], smoothed.P[index], single_smoothed.x, single_smoothed.P, single.P
+            smoothed.x[index],
+            smoothed.P[index],
+            single_smoothed.x,
+            single_smoothed.P,
+            single.P,
+            relative,
         )
         # The innovations too: the same samples, used or gated the same way.
         np.testing.assert_array_equal(filtered.events.used[index], single.events.used)

@@ -1,17 +1,21 @@
-"""The package's EKF against one assembled from filterpy's ExtendedKalmanFilter.
+"""The package's filters against ones assembled from filterpy.
 
-On the case study in the report's tick timing the two must agree on the grid: the
-package's filter walks its own event timeline with the input noise carried in an
-augmented eight-state vector; the peer (``benchmarks/peers.py``) is filterpy's six-state
-EKF with ``Q_k = D Q D^T``, given the package's public f, F, D, h and H, on a schedule
-built here from the run alone. Equal estimates mean the timeline, the augmentation, the
-stacked updates, the angle wrapping and the Joseph form are all what the report's scheme
-says they are.
+On the case study in the report's tick timing the package's EKF must agree on the grid
+with filterpy's ``ExtendedKalmanFilter``: the package's filter walks its own event
+timeline with the input noise carried in an augmented eight-state vector; the peer
+(``benchmarks/peers.py``) is filterpy's six-state EKF with ``Q_k = D Q D^T``, given the
+package's public f, F, D, h and H, on a schedule built here from the run alone. Equal
+estimates mean the timeline, the augmentation, the stacked updates, the angle wrapping
+and the Joseph form are all what the report's scheme says they are. The same holds with
+the report's two slips, for a batch, and with the augmented state over the exact
+timeline. The UKF must agree in the same way with filterpy's ``UnscentedKalmanFilter``
+(``MerweScaledSigmaPoints``, the augmented state, sigma points through
+``agv.model.discrete_step`` one by one), in both timings.
 
 Tolerances: the state to 1e-9 (absolute, in m, rad, rad/s; the positions reach about
 11 m), each covariance to 1e-9 of its largest entry. The filters differ in round-off
 only (filterpy inverts S and does not symmetrise), and measured differences are about
-1e-14 for both.
+1e-14 for the states and 1e-13 of the covariances' size.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from numpy.typing import NDArray
 
 import agv
 from agv import model
-from agv.filters import FilterResult, build_timeline, ekf
+from agv.filters import FilterResult, build_timeline, ekf, ukf
 from agv.simulation import Run
 
 TOLERANCE = 1e-9
@@ -196,3 +200,31 @@ def test_the_hand_typed_model_equals_the_package(scenario):
     # The benchmark's plain-numpy equations of motion, typed from the book's equations,
     # against the ones generated from the symbolic derivation.
     assert peers.hand_model_error(scenario.params) < 1e-12
+
+
+def test_ukf_equals_filterpy_in_tick_timing(run):
+    scenario = run.scenario
+    result = ukf(run.measurements, scenario, run.x0_estimate, timing="tick")
+    means, covariances = peers.filterpy_ukf(
+        tick_steps(run),
+        run.x0_estimate,
+        scenario.P0,
+        scenario.input_noise_cov,
+        peers.package_model(scenario.params, "rk4"),
+    )
+    events = result.events
+    assert_equal_on_grid(events.filtered_mean, events.filtered_cov, means, covariances)
+
+
+def test_ukf_equals_filterpy_in_exact_timing(scenario, run):
+    result = ukf(run.measurements, scenario, run.x0_estimate)
+    timeline = build_timeline(scenario, run.measurements, "exact")
+    means, covariances = peers.filterpy_ukf(
+        peers.steps_from_timeline(timeline, run.measurements.values),
+        run.x0_estimate,
+        scenario.P0,
+        scenario.input_noise_cov,
+        peers.package_model(scenario.params, "rk4"),
+    )
+    events = result.events
+    assert_equal_on_grid(events.filtered_mean, events.filtered_cov, means, covariances)
