@@ -112,8 +112,9 @@ class PeerModel:
     step : callable
         ``step(x, u, w, h) -> x_next``: the state (6,) after ``h`` s with the torques
         ``u + w`` held.
-    jacobians : callable
-        ``jacobians(x, u, w, h) -> (F, D)``: ``dx_next/dx`` (6, 6) and ``dx_next/dw`` (6, 2).
+    transition : callable
+        ``transition(x, u, w, h) -> (x_next, F, D)``: the step and its Jacobians
+        ``dx_next/dx`` (6, 6) and ``dx_next/dw`` (6, 2), what an EKF's prediction needs.
     measure : callable
         ``measure(x, sensors) -> z``, shape (len(sensors),).
     measurement_jacobian : callable
@@ -121,7 +122,7 @@ class PeerModel:
     """
 
     step: Callable[[Array, Array, Array, float], Array]
-    jacobians: Callable[[Array, Array, Array, float], tuple[Array, Array]]
+    transition: Callable[[Array, Array, Array, float], tuple[Array, Array, Array]]
     measure: Callable[[Array, Sequence[str]], Array]
     measurement_jacobian: Callable[[Array, Sequence[str]], Array]
 
@@ -135,17 +136,17 @@ def package_model(
     def step(x: Array, u: Array, w: Array, h: float) -> Array:
         return model.discrete_step(x, u, w, h, params, method, variant)
 
-    def jacobians(x: Array, u: Array, w: Array, h: float) -> tuple[Array, Array]:
-        return model.step_jacobians(x, u, w, h, params, method, variant)
+    def transition(x: Array, u: Array, w: Array, h: float) -> tuple[Array, Array, Array]:
+        return (step(x, u, w, h), *model.step_jacobians(x, u, w, h, params, method, variant))
 
-    return PeerModel(step, jacobians, model.measure, model.measurement_jacobian)
+    return PeerModel(step, transition, model.measure, model.measurement_jacobian)
 
 
 # The equations of motion typed out by hand ----------------------------------------------
 
 
 class HandDynamics:
-    """The derived equations of motion, in plain numpy, for one state.
+    """The derived equations of motion, in plain numpy, for one state or a stack of them.
 
     ``M(psi) (phi_ddot, psi_ddot) + C = (tau_phi, tau_psi)`` with, ``k = rp / L``,
 
@@ -170,35 +171,35 @@ class HandDynamics:
         self.Ipy, self.Ipz = float(params.Ipy), float(params.Ipz)
 
     def f(self, x: Array, u: Array) -> Array:
-        """``x'`` at the state ``x`` (6,) under the torques ``u`` (2,)."""
+        """``x'`` at the states ``x`` (..., 6) under the torques ``u`` (..., 2)."""
         rp, L, a, b, Ipy, Ipz = self.rp, self.L, self.a, self.b, self.Ipy, self.Ipz
-        # Scalars as floats and math's functions: numpy's are slow on single numbers.
-        _, _, theta, psi, psi_dot, phi_dot = x.tolist()
-        tau_phi, tau_psi = u.tolist()
-        s, c = math.sin(psi), math.cos(psi)
+        theta, psi, psi_dot, phi_dot = x[..., 2], x[..., 3], x[..., 4], x[..., 5]
+        s, c = np.sin(psi), np.cos(psi)
         k = rp / L
         m11 = a * rp**2 * c**2 + 2 * b * k**2 * s**2 + Ipy
         m12 = -Ipz * k * s
         m22 = Ipz
-        r1 = tau_phi - (2 * b * k**2 - a * rp**2) * phi_dot * psi_dot * s * c
-        r2 = tau_psi + Ipz * k * phi_dot * psi_dot * c
+        r1 = u[..., 0] - (2 * b * k**2 - a * rp**2) * phi_dot * psi_dot * s * c
+        r2 = u[..., 1] + Ipz * k * phi_dot * psi_dot * c
         det = m11 * m22 - m12 * m12
         phi_ddot = (m22 * r1 - m12 * r2) / det
         psi_ddot = (m11 * r2 - m12 * r1) / det
         speed = rp * phi_dot * c
-        return np.array(
+        return np.stack(
             [
-                speed * math.cos(theta),
-                speed * math.sin(theta),
+                speed * np.cos(theta),
+                speed * np.sin(theta),
                 -k * phi_dot * s,
                 psi_dot,
                 psi_ddot,
                 phi_ddot,
-            ]
+            ],
+            axis=-1,
         )
 
     def step(self, x: Array, u: Array, w: Array, h: float, method: str = "rk4") -> Array:
-        """One Euler or classical Runge-Kutta step of ``h`` s with ``u + w`` held."""
+        """One Euler or classical Runge-Kutta step of ``h`` s with ``u + w`` held, for
+        states (..., 6) and torques (..., 2)."""
         torque = u + w
         k1 = self.f(x, torque)
         if method == "euler":
@@ -209,16 +210,17 @@ class HandDynamics:
         return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def forward_difference(function: Callable[[Array], Array], point: Array) -> Array:
-    """``d function / d point`` by forward differences, steps ``sqrt(eps) max(1, |p_i|)``."""
-    base = function(point)
-    columns = np.empty((base.size, point.size))
-    for i in range(point.size):
-        step = math.sqrt(np.finfo(float).eps) * max(1.0, abs(point[i]))
-        moved = point.copy()
-        moved[i] += step
-        columns[:, i] = (function(moved) - base) / step
-    return columns
+def forward_difference(function: Callable[[Array], Array], point: Array) -> tuple[Array, Array]:
+    """``function(point)`` and ``d function / d point`` by forward differences, with steps
+    ``sqrt(eps) max(1, |p_i|)``.
+
+    ``function`` maps points (N, n) to values (N, m); it is called once, on the point and
+    its ``n`` moved copies stacked.
+    """
+    steps = math.sqrt(np.finfo(float).eps) * np.maximum(1.0, np.abs(point))
+    points = point + np.vstack([np.zeros(point.size), np.diag(steps)])
+    values = function(points)
+    return values[0], ((values[1:] - values[0]) / steps[:, None]).T
 
 
 def hand_measure(x: Array, sensors: Sequence[str]) -> Array:
@@ -249,27 +251,31 @@ def hand_measurement_jacobian(x: Array, sensors: Sequence[str]) -> Array:
 
 
 def hand_model(params: VehicleParams, method: str = "rk4") -> PeerModel:
-    """The equations typed out (:class:`HandDynamics`), with forward-difference ``F``, ``D``."""
+    """The equations typed out (:class:`HandDynamics`), with forward-difference ``F``, ``D``.
+
+    The nine steps the differences need, from the state and its eight moved copies, are
+    one call on a stack, and the first of them is the predicted state.
+    """
     dynamics = HandDynamics(params)
 
     def step(x: Array, u: Array, w: Array, h: float) -> Array:
         return dynamics.step(x, u, w, h, method)
 
-    def jacobians(x: Array, u: Array, w: Array, h: float) -> tuple[Array, Array]:
-        joint = forward_difference(
-            lambda z: dynamics.step(z[:STATE_SIZE], u, z[STATE_SIZE:], h, method),
+    def transition(x: Array, u: Array, w: Array, h: float) -> tuple[Array, Array, Array]:
+        x_next, joint = forward_difference(
+            lambda z: dynamics.step(z[:, :STATE_SIZE], u, z[:, STATE_SIZE:], h, method),
             np.concatenate([x, w]),
         )
-        return joint[:, :STATE_SIZE], joint[:, STATE_SIZE:]
+        return x_next, joint[:, :STATE_SIZE], joint[:, STATE_SIZE:]
 
-    return PeerModel(step, jacobians, hand_measure, hand_measurement_jacobian)
+    return PeerModel(step, transition, hand_measure, hand_measurement_jacobian)
 
 
 def hand_model_error(params: VehicleParams, count: int = 200, seed: int = 0) -> float:
     """Largest relative difference of the hand-typed model from :mod:`agv.model`.
 
-    Over ``count`` random states and torques: ``f`` against
-    :func:`agv.model.continuous_dynamics`, the RK4 and Euler steps against
+    Over ``count`` random states and torques, as one stack and state by state: ``f``
+    against :func:`agv.model.continuous_dynamics`, the RK4 and Euler steps against
     :func:`agv.model.discrete_step`, ``h`` and ``H`` against :func:`agv.model.measure` and
     :func:`agv.model.measurement_jacobian`; each difference over ``max(1, |reference|)``.
     """
@@ -279,26 +285,31 @@ def hand_model_error(params: VehicleParams, count: int = 200, seed: int = 0) -> 
     noises = rng.normal(0, [0.06, 0.001], (count, 2))
     dynamics = HandDynamics(params)
     sensors = model.SENSOR_NAMES
-    worst = 0.0
 
     def compare(ours: Array, reference: Array) -> float:
         return float(np.max(np.abs(ours - reference) / np.maximum(1.0, np.abs(reference))))
 
+    worst = compare(
+        dynamics.f(states, torques + noises),
+        model.continuous_dynamics(states, torques + noises, params),
+    )
+    for method in ("rk4", "euler"):
+        worst = max(
+            worst,
+            compare(
+                dynamics.step(states, torques, noises, 0.05, method),
+                model.discrete_step(states, torques, noises, 0.05, params, method),
+            ),
+        )
     for x, u, w in zip(states, torques, noises, strict=True):
         worst = max(
             worst,
-            compare(dynamics.f(x, u + w), model.continuous_dynamics(x, u + w, params)),
+            compare(
+                dynamics.step(x, u, w, 0.05), model.discrete_step(x, u, w, 0.05, params, "rk4")
+            ),
             compare(hand_measure(x, sensors), model.measure(x, sensors)),
             compare(hand_measurement_jacobian(x, sensors), model.measurement_jacobian(x, sensors)),
         )
-        for method in ("rk4", "euler"):
-            worst = max(
-                worst,
-                compare(
-                    dynamics.step(x, u, w, 0.05, method),
-                    model.discrete_step(x, u, w, 0.05, params, method),
-                ),
-            )
     return worst
 
 
@@ -325,49 +336,39 @@ class _ModelEKF(ExtendedKalmanFilter):
     """filterpy's EKF whose mean prediction runs the model (filterpy's own is ``F x``).
 
     filterpy's documentation asks for this: override ``predict_x`` with the nonlinear
-    propagation; ``predict(u)`` then adds ``F P F^T + Q`` with the ``F`` and ``Q`` set by
-    the caller. Here ``u`` is the :class:`Step` to predict into.
+    propagation; ``predict()`` then adds ``F P F^T + Q`` with the ``F`` and ``Q`` set by
+    the caller. The caller also sets :attr:`predicted`, the mean that the model gave with
+    ``F`` (so that the model runs once per piece).
     """
 
-    def __init__(self, peer: PeerModel, augmented: bool) -> None:
+    def __init__(self, augmented: bool) -> None:
         size = STATE_SIZE + NOISE_SIZE if augmented else STATE_SIZE
         super().__init__(dim_x=size, dim_z=1)
-        self.peer = peer
         self.augmented = augmented
+        self.predicted = np.zeros(size)
 
-    def predict_x(self, u: Step) -> None:
-        x = self.x[:STATE_SIZE]
-        w = self.x[STATE_SIZE:] if self.augmented else np.zeros(NOISE_SIZE)
-        for duration, nominal in u.pieces:
-            x = self.peer.step(x, nominal, w, duration)
-        if self.augmented:
-            self.x = np.concatenate([x, np.zeros(NOISE_SIZE) if u.fresh_noise else w])
-        else:
-            self.x = x
+    def predict_x(self, u: object = 0) -> None:
+        self.x = self.predicted
 
 
-def _transition(
-    kf: _ModelEKF, step: Step, Q: Array
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``F`` and ``Q`` of filterpy's prediction into ``step``, at the current mean.
+def _transition(x: Array, step: Step, Q: Array, peer: PeerModel) -> tuple[Array, Array, Array]:
+    """Predicted mean, ``F`` and ``Q`` of filterpy's prediction into ``step`` from ``x``.
 
-    Over the pieces, ``F = F_2 F_1``, ``D = F_2 D_1 + D_2``; six states: ``(F, D Q D^T)``;
-    augmented with the step's noise: ``[[F, D], [0, I]]`` inside a grid step and
+    Over the pieces, ``F = F_2 F_1``, ``D = F_2 D_1 + D_2``. Six states: ``(F, D Q D^T)``;
+    eight, augmented with the step's noise: ``[[F, D], [0, I]]`` inside a grid step and
     ``[[F, D], [0, 0]]`` with ``blockdiag(0, Q)`` at its start.
     """
-    peer = kf.peer
-    x = kf.x[:STATE_SIZE]
-    w = kf.x[STATE_SIZE:] if kf.augmented else np.zeros(NOISE_SIZE)
+    augmented = x.size > STATE_SIZE
+    state = x[:STATE_SIZE]
+    w = x[STATE_SIZE:] if augmented else np.zeros(NOISE_SIZE)
     F, D = np.eye(STATE_SIZE), np.zeros((STATE_SIZE, NOISE_SIZE))
-    for i, (duration, nominal) in enumerate(step.pieces):
-        F_piece, D_piece = peer.jacobians(x, nominal, w, duration)
+    for duration, nominal in step.pieces:
+        state, F_piece, D_piece = peer.transition(state, nominal, w, duration)
         F, D = F_piece @ F, F_piece @ D + D_piece
-        if i + 1 < len(step.pieces):
-            x = peer.step(x, nominal, w, duration)
-    if not kf.augmented:
+    if not augmented:
         if not step.fresh_noise:
             raise ValueError("a six-state EKF needs fresh input noise at every step")
-        return F, D @ Q @ D.T
+        return state, F, D @ Q @ D.T
     size = STATE_SIZE + NOISE_SIZE
     A = np.zeros((size, size))
     A[:STATE_SIZE, :STATE_SIZE] = F
@@ -375,9 +376,11 @@ def _transition(
     process = np.zeros((size, size))
     if step.fresh_noise:
         process[STATE_SIZE:, STATE_SIZE:] = Q
+        mean = np.concatenate([state, np.zeros(NOISE_SIZE)])
     else:
         A[STATE_SIZE:, STATE_SIZE:] = np.eye(NOISE_SIZE)
-    return A, process
+        mean = np.concatenate([state, w])
+    return mean, A, process
 
 
 def filterpy_ekf(
@@ -412,7 +415,7 @@ def filterpy_ekf(
         After each step's update (``n`` = 6 or 8).
     covariances : numpy.ndarray, shape (len(steps), n, n)
     """
-    kf = _ModelEKF(peer, augmented)
+    kf = _ModelEKF(augmented)
     kf.x = np.zeros(kf.dim_x)
     kf.x[:STATE_SIZE] = x0
     kf.P = np.zeros((kf.dim_x, kf.dim_x))
@@ -433,8 +436,8 @@ def filterpy_ekf(
     covariances = np.empty((len(steps), kf.dim_x, kf.dim_x))
     for j, step in enumerate(steps):
         if step.pieces:
-            kf.F, kf.Q = _transition(kf, step, Q)
-            kf.predict(u=step)
+            kf.predicted, kf.F, kf.Q = _transition(kf.x, step, Q, peer)
+            kf.predict()
         if step.sensors:
             kf.R = np.diag(step.variances)
             kf.update(

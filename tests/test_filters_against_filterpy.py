@@ -123,9 +123,9 @@ def slipped_model(params: agv.VehicleParams, method: model.Method) -> peers.Peer
     def step(x: Array, u: Array, w: Array, h: float) -> Array:
         return dynamics.step(x[None], (u + w)[None], h, method)[0]
 
-    def jacobians(x: Array, u: Array, w: Array, h: float) -> tuple[Array, Array]:
-        _, F, D = dynamics.step_jacobians(x[None], (u + w)[None], h, method)
-        return F[0], D[0]
+    def transition(x: Array, u: Array, w: Array, h: float) -> tuple[Array, Array, Array]:
+        x_next, F, D = dynamics.step_jacobians(x[None], (u + w)[None], h, method)
+        return x_next[0], F[0], D[0]
 
     def measure(x: Array, sensors: Sequence[str]) -> Array:
         return np.array(
@@ -139,7 +139,7 @@ def slipped_model(params: agv.VehicleParams, method: model.Method) -> peers.Peer
         ]
         return np.array(rows)
 
-    return peers.PeerModel(step, jacobians, measure, measurement_jacobian)
+    return peers.PeerModel(step, transition, measure, measurement_jacobian)
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -202,25 +202,17 @@ def test_the_hand_typed_model_equals_the_package(scenario):
     assert peers.hand_model_error(scenario.params) < 1e-12
 
 
-def test_ukf_equals_filterpy_in_tick_timing(run):
+@pytest.mark.parametrize("timing", ["tick", "exact"])
+def test_ukf_equals_filterpy(run, timing):
     scenario = run.scenario
-    result = ukf(run.measurements, scenario, run.x0_estimate, timing="tick")
+    result = ukf(run.measurements, scenario, run.x0_estimate, timing=timing)
+    if timing == "tick":
+        steps = tick_steps(run)
+    else:
+        timeline = build_timeline(scenario, run.measurements, "exact")
+        steps = peers.steps_from_timeline(timeline, run.measurements.values)
     means, covariances = peers.filterpy_ukf(
-        tick_steps(run),
-        run.x0_estimate,
-        scenario.P0,
-        scenario.input_noise_cov,
-        peers.package_model(scenario.params, "rk4"),
-    )
-    events = result.events
-    assert_equal_on_grid(events.filtered_mean, events.filtered_cov, means, covariances)
-
-
-def test_ukf_equals_filterpy_in_exact_timing(scenario, run):
-    result = ukf(run.measurements, scenario, run.x0_estimate)
-    timeline = build_timeline(scenario, run.measurements, "exact")
-    means, covariances = peers.filterpy_ukf(
-        peers.steps_from_timeline(timeline, run.measurements.values),
+        steps,
         run.x0_estimate,
         scenario.P0,
         scenario.input_noise_cov,

@@ -1,0 +1,180 @@
+"""Time the package's filters against filterpy, side by side in one process.
+
+Run from the repository root: ``.venv/bin/python benchmarks/filter_speed.py``, options
+``--repeats N`` (7), ``--seed S`` (0), ``--batch R`` (100 runs; 0 skips the batch),
+``--profile NAME`` (cProfile one contender instead, NAME as in the table).
+
+One case-study run, RK4, exact timing (the 901 events of
+:func:`agv.filters.build_timeline`), no innovation gate, and these contenders, all given
+the same events, the eight-state augmented vector and the same stacked updates
+(``benchmarks/peers.py``):
+
+* ``ekf``: :func:`agv.filters.ekf`;
+* ``filterpy-ekf``: filterpy's ``ExtendedKalmanFilter`` with the package's public
+  ``discrete_step``, ``step_jacobians``, ``measure`` and ``measurement_jacobian``
+  (machinery; target: ``ekf`` / it <= 1.0);
+* ``filterpy-ekf-hand``: the same with the equations of motion typed out in plain numpy
+  and forward-difference Jacobians, as a filterpy user would write them (end to end;
+  target <= 1.0);
+* ``build_timeline``: the events and the peers' steps made from them, which every
+  contender pays for (the package's filters build the timeline inside the call, the
+  peers' calls build it too);
+* ``ukf``: :func:`agv.filters.ukf`, if the package has it;
+* ``filterpy-ukf``: filterpy's ``UnscentedKalmanFilter`` with ``MerweScaledSigmaPoints``
+  (8, alpha=1, beta=2, kappa=0), ``discrete_step`` called per sigma point
+  (target: ``ukf`` / it <= 0.25);
+* ``ekf-batch``, ``ukf-batch``: the package's filters on a batch of ``--batch`` runs
+  (target: batch / one run <= 10).
+
+Before timing, the script checks that the contenders compute the same thing: the typed
+model against :mod:`agv.model` (1e-12), and each peer's estimate against the package's.
+The machine is shared, so the repeats are interleaved (each repeat runs every contender
+once, in a rotating order) and each ratio is the median over the repeats of the ratio
+within a repeat; the load average is printed before and after.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import os
+import pstats
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+import peers
+
+import agv
+from agv import filters
+from agv.measurements import Measurements
+
+#: ratio name -> (numerator, denominator, target).
+RATIOS = {
+    "machinery EKF: ekf / filterpy-ekf": ("ekf", "filterpy-ekf", 1.0),
+    "end to end EKF: ekf / filterpy-ekf-hand": ("ekf", "filterpy-ekf-hand", 1.0),
+    "machinery UKF: ukf / filterpy-ukf": ("ukf", "filterpy-ukf", 0.25),
+    "batch EKF: ekf-batch / ekf": ("ekf-batch", "ekf", 10.0),
+    "batch UKF: ukf-batch / ukf": ("ukf-batch", "ukf", 10.0),
+}
+
+
+def contenders(seed: int, batch: int) -> dict[str, Callable[[], object]]:
+    """The timed calls, after checking that they agree; see the module's docstring."""
+    scenario = agv.case_study()
+    run = agv.simulate(scenario, seed)
+    measurements, x0 = run.measurements, run.x0_estimate
+    timeline = filters.build_timeline(scenario, measurements, "exact")
+    P0, Q = scenario.P0, scenario.input_noise_cov
+    package = peers.package_model(scenario.params, "rk4")
+    hand = peers.hand_model(scenario.params, "rk4")
+    ukf = getattr(filters, "ukf", None)
+    print(f"case study, seed {seed}: {len(timeline.events)} events, {len(measurements)} samples")
+
+    error = peers.hand_model_error(scenario.params)
+    print(f"typed model against agv.model: largest relative difference {error:.1e}")
+    if error > 1e-12:
+        raise SystemExit("the typed model is not the package's: fix it before timing")
+
+    def schedule() -> list[peers.Step]:
+        # The peers start from the measurements too: they pay for the same timeline.
+        return peers.steps_from_timeline(
+            filters.build_timeline(scenario, measurements, "exact"), measurements.values
+        )
+
+    calls: dict[str, Callable[[], object]] = {
+        "build_timeline": schedule,
+        "ekf": lambda: filters.ekf(measurements, scenario, x0, gate=None),
+        "filterpy-ekf": lambda: peers.filterpy_ekf(schedule(), x0, P0, Q, package, augmented=True),
+        "filterpy-ekf-hand": lambda: peers.filterpy_ekf(
+            schedule(), x0, P0, Q, hand, augmented=True
+        ),
+    }
+    if ukf is not None:
+        calls["ukf"] = lambda: ukf(measurements, scenario, x0, gate=None)
+        calls["filterpy-ukf"] = lambda: peers.filterpy_ukf(schedule(), x0, P0, Q, package)
+    for ours, peer in (
+        ("ekf", "filterpy-ekf"),
+        ("ekf", "filterpy-ekf-hand"),
+        ("ukf", "filterpy-ukf"),
+    ):
+        if ours in calls:
+            result = calls[ours]()
+            means, covariances = calls[peer]()
+            print(
+                f"{peer:>18s} against {ours}: states differ by at most "
+                f"{np.abs(result.events.filtered_mean - means).max():.1e}, covariances by "
+                f"{np.abs(result.events.filtered_cov - covariances).max():.1e} "
+                f"(largest entry {np.abs(covariances).max():.1e})"
+            )
+    if batch:
+        started = time.perf_counter()
+        runs = [run] + [agv.simulate(scenario, seed + i) for i in range(1, batch)]
+        print(f"simulated a batch of {batch} runs in {time.perf_counter() - started:.0f} s")
+        stacked = Measurements.stack([r.measurements for r in runs])
+        starts = np.stack([r.x0_estimate for r in runs])
+        calls["ekf-batch"] = lambda: filters.ekf(stacked, scenario, starts, gate=None)
+        if ukf is not None:
+            calls["ukf-batch"] = lambda: ukf(stacked, scenario, starts, gate=None)
+        batch_result = calls["ekf-batch"]()
+        print(
+            "ekf-batch, run 0, against ekf: states differ by at most "
+            f"{np.abs(batch_result.x[0] - calls['ekf']().x).max():.1e}"
+        )
+    return calls
+
+
+def timed(call: Callable[[], object]) -> float:
+    started = time.perf_counter()
+    call()
+    return time.perf_counter() - started
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--batch", type=int, default=100)
+    parser.add_argument("--profile", default=None)
+    args = parser.parse_args()
+    print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    calls = contenders(args.seed, args.batch)
+    for call in calls.values():  # warm-up: code generation, caches
+        call()
+    if args.profile:
+        profile = cProfile.Profile()
+        profile.runcall(calls[args.profile])
+        pstats.Stats(profile).sort_stats("tottime").print_stats(25)
+        return
+
+    names = list(calls)
+    times: dict[str, list[float]] = {name: [] for name in names}
+    for repeat in range(args.repeats):
+        shift = repeat % len(names)
+        for name in names[shift:] + names[:shift]:
+            times[name].append(timed(calls[name]))
+    print(f"\nseconds per call over {args.repeats} interleaved repeats")
+    for name in names:
+        values = times[name]
+        print(
+            f"  {name:18s} median {statistics.median(values):7.3f}  "
+            f"range {min(values):.3f}-{max(values):.3f}"
+        )
+    print("\nratios (median of the ratio within each repeat)")
+    for label, (top, bottom, target) in RATIOS.items():
+        if top not in times or bottom not in times:
+            print(f"  {label:42s} not measured")
+            continue
+        ratios = [a / b for a, b in zip(times[top], times[bottom], strict=True)]
+        median = statistics.median(ratios)
+        verdict = "met" if median <= target else f"MISSED by {median / target:.2f}x"
+        print(
+            f"  {label:42s} {median:6.3f}  range {min(ratios):.3f}-{max(ratios):.3f}  "
+            f"(target <= {target:g}: {verdict})"
+        )
+    print(f"\nload average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
