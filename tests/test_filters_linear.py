@@ -204,3 +204,84 @@ def test_a_sample_missing_in_one_run_of_a_batch_is_skipped_in_that_run_only(esti
     assert np.isnan(
         result.events.innovation[0][result.events.used[1] & ~result.events.used[0]]
     ).all()
+
+
+def marginal_log_likelihood(system, scenario, measurements, x0, maps):
+    """``log p(z)`` of all samples under the batch model: z ~ N(G mu + g, G Sigma G^T + R)."""
+    steps = scenario.grid.size - 1
+    mean = np.concatenate([x0, np.zeros(2 * steps)])
+    cov = np.zeros((mean.size,) * 2)
+    cov[:6, :6] = scenario.P0
+    for k in range(steps):
+        cov[6 + 2 * k : 8 + 2 * k, 6 + 2 * k : 8 + 2 * k] = scenario.input_noise_cov
+    rows, offsets, noise = [], [], []
+    for i in range(len(measurements)):
+        M, c = maps[float(measurements.times[i])]
+        row = system.C[measurements.sensors[i]]
+        rows.append(row @ M)
+        offsets.append(row @ c)
+        noise.append(scenario.sensor(measurements.sensors[i]).variance)
+    G = np.array(rows)
+    predicted_cov = G @ cov @ G.T + np.diag(noise)
+    residual = measurements.values - G @ mean - np.array(offsets)
+    _, log_det = np.linalg.slogdet(predicted_cov)
+    quadratic = residual @ np.linalg.solve(predicted_cov, residual)
+    return -0.5 * (quadratic + log_det + residual.size * np.log(2 * np.pi))
+
+
+@pytest.mark.parametrize("estimator", [filters.ekf, filters.ukf], ids=["ekf", "ukf"])
+def test_the_events_log_likelihoods_add_up_to_the_data_likelihood(estimator, exact_maps):
+    system, scenario, measurements, x0 = linear_case()
+    result = estimator(measurements, scenario, x0, system=system)
+    expected = marginal_log_likelihood(system, scenario, measurements, x0, exact_maps)
+    assert result.events.log_likelihood.sum() == pytest.approx(expected, rel=1e-10)
+
+
+def test_split_keeps_the_first_two_moments():
+    for count in (1, 3, 9, 15):
+        means, weights, std = filters.mixture.split(count)
+        assert weights.sum() == pytest.approx(1.0)
+        assert np.sum(weights * means) == pytest.approx(0.0, abs=1e-15)
+        assert np.sum(weights * (means**2 + std**2)) == pytest.approx(1.0, rel=1e-12)
+    with pytest.raises(ValueError, match="components"):
+        filters.mixture.split(0)
+    with pytest.raises(TypeError, match="components"):
+        filters.mixture.split(2.0)
+
+
+@pytest.mark.parametrize("estimator", [filters.ekf, filters.ukf], ids=["ekf", "ukf"])
+def test_a_gaussian_sum_weighs_its_components_by_their_exact_evidence(estimator, exact_maps):
+    """On a linear model each component is exact, so its final weight must be its prior
+    weight times the data's likelihood under it, normalised, and the mixture's mean the
+    weighted posterior means."""
+    system, scenario, measurements, x0 = linear_case()
+    count = 3
+    result = estimator(measurements, scenario, x0, system=system, components=count)
+    means, prior, std = filters.mixture.split(count)
+    P0 = scenario.P0
+    sigma = np.sqrt(P0[2, 2])
+    direction = P0[:, 2] / P0[2, 2]
+    component_P0 = P0 - (1 - std**2) * P0[2, 2] * np.outer(direction, direction)
+    log_evidence, posterior_means, smoothed_means = [], [], []
+    for mean in means:
+        start = x0 + sigma * mean * direction
+        part = Scenario(
+            "part", "a component", scenario.duration, scenario.inputs,
+            scenario.input_noise_cov, scenario.sensors, scenario.x0, component_P0,
+        )  # fmt: skip
+        log_evidence.append(marginal_log_likelihood(system, part, measurements, start, exact_maps))
+        reference = (system, part, measurements, start, exact_maps, measurements.times)
+        posterior_means.append(batch_posterior(*reference, scenario.grid[-1])[0][0])
+        smoothed_means.append(batch_posterior(*reference, None)[0])
+    logs = np.log(prior) + np.array(log_evidence)
+    expected = np.exp(logs - logs.max())
+    expected /= expected.sum()
+    np.testing.assert_allclose(result.weights[:, -1], expected, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(
+        result.x[-1], expected @ np.array(posterior_means), rtol=1e-8, atol=1e-9
+    )
+    # Smoothed: each component's smoothed density, weighed with the final weights.
+    smoothed = (filters.rts if estimator is filters.ekf else filters.urts)(result)
+    np.testing.assert_allclose(
+        smoothed.x, np.einsum("c,ckn->kn", expected, np.array(smoothed_means)), rtol=1e-8, atol=1e-9
+    )

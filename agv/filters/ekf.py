@@ -26,6 +26,7 @@ from collections.abc import Collection
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from agv.filters import mixture
 from agv.filters.forward import Prediction, forward
 from agv.filters.gaussian import Correction, correct, select_samples, symmetrize, wrap_columns
 from agv.filters.problem import Problem, prepare
@@ -48,6 +49,7 @@ def ekf(
     variant: Variant = "derived",
     slips: Collection[str] = (),
     gate: float | None = None,
+    components: int = 1,
     iterations: int = 1,
     system: System | None = None,
 ) -> FilterResult:
@@ -80,6 +82,9 @@ def ekf(
         Probability of the chi-square gate on each sample's innovation: a sample outside
         ``chi2.ppf(gate, 1)`` of its innovation variance is rejected (and reported in the
         result); ``None`` (the default) uses every sample.
+    components : int
+        Gaussian-sum components of the prior, split along the heading
+        (:mod:`agv.filters.mixture`); 1 is a single Gaussian.
     iterations : int
         Gauss-Newton iterations of each update; 1 is the plain EKF.
     system : System, optional
@@ -100,6 +105,10 @@ def ekf(
         raise TypeError(f"iterations must be an integer, got {type(iterations).__name__}")
     if iterations < 1:
         raise ValueError(f"iterations must be at least 1, got {iterations}")
+    if mixture.split(components)[0].size > 1:
+        options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
+        options |= {"gate": gate, "iterations": iterations, "system": system}
+        return mixture.gaussian_sum(ekf, measurements, scenario, x0, P0, components, options)
     problem = prepare(
         measurements,
         scenario,
@@ -119,6 +128,7 @@ def ekf(
         "slips": tuple(sorted(slips)),
         "gate": problem.gate,
         "iterations": int(iterations),
+        "components": 1,
         "angle_states": problem.system.angle_states,
     }
     return forward(

@@ -96,6 +96,7 @@ def forward(
     used = np.zeros((runs, count, width), dtype=bool)
     rejected = np.zeros((runs, count, width), dtype=bool)
     nis = np.zeros((runs, count))
+    log_likelihood = np.zeros((runs, count))
     sensors = np.full((count, width), "", dtype="<U8")
 
     mean, cov = initial_moments(problem)
@@ -120,6 +121,7 @@ def forward(
             used[:, j, :size] = correction.used
             rejected[:, j, :size] = correction.rejected
             nis[:, j] = correction.nis
+            log_likelihood[:, j] = correction.log_likelihood
             sensors[j, :size] = event.sensors
         filtered_mean[:, j] = mean
         filtered_cov[:, j] = cov
@@ -143,6 +145,7 @@ def forward(
         rejected=squeeze(rejected),
         nis=squeeze(nis),
         dof=squeeze(used.sum(axis=-1)),
+        log_likelihood=squeeze(log_likelihood),
     )
     fallbacks = np.zeros(runs, dtype=int) if sqrt_fallbacks is None else sqrt_fallbacks()
     return FilterResult(

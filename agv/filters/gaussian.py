@@ -47,6 +47,9 @@ class Correction:
     innovation_cov : numpy.ndarray, shape (R, k, k)
     used, rejected : numpy.ndarray of bool, shape (R, k)
     nis : numpy.ndarray, shape (R,)
+    log_likelihood : numpy.ndarray, shape (R,)
+        ``log N(z~; 0, S)`` over the samples used: the predictive density of the
+        measurements, which weighs the components of a Gaussian sum.
     """
 
     mean: NDArray[np.float64]
@@ -57,6 +60,7 @@ class Correction:
     used: NDArray[np.bool_]
     rejected: NDArray[np.bool_]
     nis: NDArray[np.float64]
+    log_likelihood: NDArray[np.float64]
 
 
 def select_samples(
@@ -145,6 +149,10 @@ def correct(
         keep = _identity(mean.shape[1]) - gain @ joseph_H
         updated_cov = keep @ cov @ np.swapaxes(keep, 1, 2) + (gain * variances) @ gain_t
     nis = (innovation[:, None, :] @ solved[:, :, -1:])[:, 0, 0]
+    # The unused rows of S hold their variance alone: take them out of the determinant.
+    _, log_det = np.linalg.slogdet(innovation_cov)
+    log_det = log_det - np.sum(np.where(used, 0.0, np.log(variances)), axis=1)
+    log_likelihood = -0.5 * (nis + log_det + used.sum(axis=1) * np.log(2 * np.pi))
     return Correction(
         mean=updated_mean,
         cov=symmetrize(updated_cov),
@@ -154,6 +162,7 @@ def correct(
         used=used,
         rejected=rejected,
         nis=nis,
+        log_likelihood=log_likelihood,
     )
 
 

@@ -36,13 +36,13 @@ class Events:
         Augmented mean before and after the event's update (equal if it has no samples).
     predicted_cov, filtered_cov : numpy.ndarray, shape (..., J, n_a, n_a)
         The same for the covariance.
-    cross_cov : numpy.ndarray, shape (..., J, n_a, n_a)
+    cross_cov : numpy.ndarray or None, shape (..., J, n_a, n_a)
         ``Cov(x^a_(j-1), x^a_j)`` under the prediction from the previous event's filtered
         distribution, what a smoother needs (zero for the first event). For the EKF it is
-        ``P_(j-1|j-1) A_j^T``.
+        ``P_(j-1|j-1) A_j^T``. ``None`` for a Gaussian sum (its components hold theirs).
     transition : numpy.ndarray or None, shape (..., J, n_a, n_a)
         The EKF's Jacobian ``A_j`` of the augmented prediction from event ``j - 1`` to ``j``
-        (identity for the first event); ``None`` for the UKF.
+        (identity for the first event); ``None`` for the UKF and for a Gaussian sum.
     innovation : numpy.ndarray, shape (..., J, m)
         ``z - h(x)`` of each sample (angles wrapped), NaN where a sample was not used
         (missing, rejected by the gate, or padding).
@@ -57,6 +57,9 @@ class Events:
         Normalised innovation squared ``z~^T S^-1 z~`` over the samples used (0 if none).
     dof : numpy.ndarray of int, shape (..., J)
         Its degrees of freedom: the number of samples used.
+    log_likelihood : numpy.ndarray, shape (..., J)
+        ``log N(z~; 0, S)`` of the samples used (0 if none): summed over the events, the
+        log-likelihood of the data under the filter's predictions.
     """
 
     time: NDArray[np.float64]
@@ -66,7 +69,7 @@ class Events:
     predicted_cov: NDArray[np.float64]
     filtered_mean: NDArray[np.float64]
     filtered_cov: NDArray[np.float64]
-    cross_cov: NDArray[np.float64]
+    cross_cov: NDArray[np.float64] | None
     transition: NDArray[np.float64] | None
     innovation: NDArray[np.float64]
     innovation_cov: NDArray[np.float64]
@@ -74,6 +77,7 @@ class Events:
     rejected: NDArray[np.bool_]
     nis: NDArray[np.float64]
     dof: NDArray[np.int64]
+    log_likelihood: NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +105,11 @@ class FilterResult:
     sqrt_fallbacks : numpy.ndarray of int, shape (...)
         How many times the covariance had no Cholesky factor and the sigma points came from
         a symmetric eigen-decomposition instead (UKF; always 0 for the EKF).
+    components : FilterResult or None
+        For a Gaussian sum (``components > 1``): the components' own filter runs, as one
+        batch of ``runs x K`` (run-major); ``None`` otherwise.
+    weights : numpy.ndarray or None, shape (..., K, J)
+        For a Gaussian sum: each component's weight after each event.
     """
 
     name: str
@@ -112,6 +121,8 @@ class FilterResult:
     grid_events: NDArray[np.int64]
     events: Events
     sqrt_fallbacks: NDArray[np.int64] = field(default_factory=lambda: np.zeros((), dtype=int))
+    components: FilterResult | None = None
+    weights: NDArray[np.float64] | None = None
 
     @property
     def runs(self) -> int | None:

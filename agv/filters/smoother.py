@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agv.filters.gaussian import symmetrize, wrap_columns
+from agv.filters.mixture import merge
 from agv.filters.result import FilterResult, SmootherResult
 
 
@@ -60,6 +61,8 @@ def _smooth(result: FilterResult, name: str, filters: tuple[str, ...]) -> Smooth
         raise TypeError(f"result must be a FilterResult, got {type(result).__name__}")
     if result.name not in filters:
         raise ValueError(f"{name} smooths the results of {filters}, got one of {result.name!r}")
+    if result.components is not None:
+        return _smooth_mixture(result, name, filters)
     events = result.events
     batch = result.runs is not None
     lead = (lambda a: a) if batch else (lambda a: a[None])
@@ -91,6 +94,35 @@ def _smooth(result: FilterResult, name: str, filters: tuple[str, ...]) -> Smooth
         P=squeeze(cov[:, grid, :n, :n]),
         event_mean=squeeze(mean),
         event_cov=squeeze(cov),
+    )
+
+
+def _smooth_mixture(result: FilterResult, name: str, filters: tuple[str, ...]) -> SmootherResult:
+    """Smooth each component and mix them with the final weights: the components are
+    hypotheses about the start, so given every sample their weights are the last ones."""
+    components = _smooth(result.components, name, filters)
+    batch = result.runs is not None
+    final = result.weights[..., -1] if batch else result.weights[None, :, -1]
+    runs, count = final.shape
+    angles = _angle_states(result)
+
+    def mixed(means: NDArray, covs: NDArray) -> tuple[NDArray, NDArray]:
+        means = means.reshape(runs, count, *means.shape[1:])
+        covs = covs.reshape(runs, count, *covs.shape[1:])
+        weights = final.reshape(runs, count, *([1] * (means.ndim - 3)))
+        return merge(np.broadcast_to(weights, means.shape[:-1]), means, covs, angles)
+
+    x, P = mixed(components.x, components.P)
+    event_mean, event_cov = mixed(components.event_mean, components.event_cov)
+    squeeze = (lambda a: a) if batch else (lambda a: a[0])
+    return SmootherResult(
+        name=name,
+        filter=result,
+        t=result.t,
+        x=squeeze(x),
+        P=squeeze(P),
+        event_mean=squeeze(event_mean),
+        event_cov=squeeze(event_cov),
     )
 
 

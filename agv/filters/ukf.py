@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from agv._checks import positive, real
+from agv.filters import mixture
 from agv.filters.forward import Prediction, forward
 from agv.filters.gaussian import Correction, correct, select_samples, square_root, wrap
 from agv.filters.problem import Problem, prepare
@@ -51,6 +52,7 @@ def ukf(
     variant: Variant = "derived",
     slips: Collection[str] = (),
     gate: float | None = None,
+    components: int = 1,
     system: System | None = None,
 ) -> FilterResult:
     """Unscented Kalman filter of one run or of a batch of runs.
@@ -59,6 +61,8 @@ def ukf(
     ----------
     measurements, scenario, x0, P0, method, timing, variant, slips, gate, system
         As for :func:`agv.filters.ekf`.
+    components : int
+        Gaussian-sum components of the prior, as for :func:`agv.filters.ekf`.
     alpha, beta, kappa : float
         The scaled unscented transform's parameters (:func:`agv.unscented.unscented_weights`);
         the defaults are the report's.
@@ -77,6 +81,10 @@ def ukf(
     positive(alpha, "alpha")
     real(beta, "beta")
     real(kappa, "kappa")
+    if mixture.split(components)[0].size > 1:
+        options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
+        options |= {"gate": gate, "system": system, "alpha": alpha, "beta": beta, "kappa": kappa}
+        return mixture.gaussian_sum(ukf, measurements, scenario, x0, P0, components, options)
     problem = prepare(
         measurements,
         scenario,
@@ -108,6 +116,7 @@ def ukf(
         "alpha": float(alpha),
         "beta": float(beta),
         "kappa": float(kappa),
+        "components": 1,
         "angle_states": problem.system.angle_states,
     }
     return forward(

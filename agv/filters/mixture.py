@@ -1,0 +1,254 @@
+"""Gaussian sums: a filter run on several components of the prior, weighed by the data.
+
+When the prior is wide where the model is strongly nonlinear, one Gaussian cannot follow
+the posterior. On the case study this is the heading: the vehicle starts at the origin
+with ``theta = 0``, where the lidar's ``x`` and range fix the heading only to second order
+(a small ``theta`` and ``-theta`` give the same readings until the vehicle turns), and a
+filter linearised about a heading 10 degrees off claims information it does not have.
+
+The Gaussian sum filter (Alspach and Sorenson 1972) writes the prior as a mixture of
+narrower Gaussians, here split along the heading,
+
+    N(x_0, P_0) ~ sum_c w_c N(x_0 + mu_c e_theta, P_0 - (sigma^2 - sigma_c^2) e_theta e_theta^T),
+
+runs one filter per component (all of them as one batch), and weighs each by how well it
+predicted the data: ``w_c(k) ~ w_c p(z_1:k | c)``, the product of its innovations'
+densities. Since a component is a hypothesis about the start, fixed in time, the filtered
+and smoothed densities are the mixtures of the components' ones with these weights (the
+smoothed ones with the final weights). The estimate reported is the mixture's mean and
+covariance (moment matching), which is what NEES tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.special import logsumexp
+
+from agv.filters.gaussian import symmetrize, wrap
+from agv.filters.result import Events, FilterResult
+from agv.measurements import Measurements
+
+#: The state that :func:`split` divides: the heading theta.
+SPLIT_STATE = 2
+#: Each component's standard deviation on the heading, as a fraction of the prior's.
+COMPONENT_RATIO = 0.25
+#: The components' means span this many (reduced) standard deviations on each side.
+SPAN = 3.0
+
+
+def split(
+    components: int, ratio: float = COMPONENT_RATIO
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """A standard normal as a sum of ``components`` narrower Gaussians.
+
+    The means are equally spaced over ``+/- SPAN`` standard deviations of the means'
+    spread, the weights are the Gaussian density there (normalised), and the spread is
+    scaled so that the mixture has exactly mean 0 and variance 1.
+
+    Parameters
+    ----------
+    components : int
+        ``K``, at least 1 (1 returns the Gaussian itself).
+    ratio : float
+        Each component's standard deviation, in (0, 1).
+
+    Returns
+    -------
+    means : numpy.ndarray, shape (K,)
+    weights : numpy.ndarray, shape (K,)
+    std : float
+        The components' standard deviation (``ratio``, or 1 for one component).
+    """
+    if isinstance(components, bool) or not isinstance(components, int | np.integer):
+        raise TypeError(f"components must be an integer, got {type(components).__name__}")
+    if components < 1:
+        raise ValueError(f"components must be at least 1, got {components}")
+    if not 0 < ratio < 1:
+        raise ValueError(f"ratio must be in (0, 1), got {ratio}")
+    if components == 1:
+        return np.zeros(1), np.ones(1), 1.0
+    grid = np.linspace(-SPAN, SPAN, components)
+    weights = np.exp(-0.5 * grid**2)
+    weights /= weights.sum()
+    spread = np.sqrt((1 - ratio**2) / np.sum(weights * grid**2))
+    return grid * spread, weights, float(ratio)
+
+
+def gaussian_sum(
+    estimator: Callable[..., FilterResult],
+    measurements: Measurements,
+    scenario: Any,
+    x0: NDArray[np.float64],
+    P0: NDArray[np.float64] | None,
+    components: int,
+    settings: dict[str, Any],
+) -> FilterResult:
+    """Run ``estimator`` on ``components`` components of the prior and mix them.
+
+    Parameters
+    ----------
+    estimator : callable
+        :func:`agv.filters.ekf` or :func:`agv.filters.ukf`, called with ``settings`` and
+        ``components=1`` on a batch of runs x components.
+    measurements, scenario, x0, P0
+        As for the estimator.
+    components : int
+        ``K``.
+    settings : dict
+        The estimator's other keyword arguments.
+
+    Returns
+    -------
+    FilterResult
+        The mixture's moments, with the components' own result and their weights.
+    """
+    P0 = np.array(scenario.P0 if P0 is None else P0, dtype=float)
+    means, weights, std = split(components)
+    sigma = np.sqrt(P0[SPLIT_STATE, SPLIT_STATE])
+    # The prior's heading variance, minus what the components' means now carry.
+    direction = P0[:, SPLIT_STATE] / P0[SPLIT_STATE, SPLIT_STATE]
+    component_P0 = P0 - (1 - std**2) * P0[SPLIT_STATE, SPLIT_STATE] * np.outer(direction, direction)
+    values = np.asarray(measurements.values)
+    batch = values.ndim == 2
+    runs = values.shape[0] if batch else 1
+    starts = np.broadcast_to(np.asarray(x0, dtype=float), (runs, x0.shape[-1]))
+    component_x0 = starts[:, None, :] + (sigma * means)[None, :, None] * direction
+    stacked = Measurements(
+        measurements.times,
+        measurements.sensors,
+        np.repeat(values.reshape(runs, -1), components, axis=0),
+    )
+    result = estimator(
+        stacked,
+        scenario,
+        component_x0.reshape(runs * components, -1),
+        P0=symmetrize(component_P0),
+        components=1,
+        **settings,
+    )
+    return mix(result, weights, runs, batch, {**settings, "components": components})
+
+
+def _log_weights(events: Events, prior: NDArray, runs: int) -> tuple[NDArray, NDArray]:
+    """Log of the predictive and filtered weights of every component at every event,
+    shape (R, K, J), each normalised over the components."""
+    count = prior.size
+    log_likelihood = events.log_likelihood.reshape(runs, count, -1)
+    filtered = np.log(prior)[None, :, None] + np.cumsum(log_likelihood, axis=-1)
+    predictive = filtered - log_likelihood
+    return (
+        predictive - logsumexp(predictive, axis=1, keepdims=True),
+        filtered - logsumexp(filtered, axis=1, keepdims=True),
+    )
+
+
+def merge(
+    weights: NDArray, means: NDArray, covs: NDArray, angles: tuple[int, ...]
+) -> tuple[NDArray, NDArray]:
+    """Moment-matched mean and covariance of mixtures along axis 1.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray, shape (R, K, ...)
+    means : numpy.ndarray, shape (R, K, ..., n)
+    covs : numpy.ndarray, shape (R, K, ..., n, n)
+    angles : tuple of int
+        Coordinates averaged as wrapped offsets from the first component.
+
+    Returns
+    -------
+    mean : numpy.ndarray, shape (R, ..., n)
+    cov : numpy.ndarray, shape (R, ..., n, n)
+    """
+    offsets = means - means[:, :1]
+    if angles:
+        offsets[..., angles] = wrap(offsets[..., angles])
+    mean = means[:, 0] + np.sum(weights[..., None] * offsets, axis=1)
+    deviations = means - mean[:, None]
+    if angles:
+        deviations[..., angles] = wrap(deviations[..., angles])
+    spread = deviations[..., :, None] * deviations[..., None, :]
+    cov = np.sum(weights[..., None, None] * (covs + spread), axis=1)
+    return mean, symmetrize(cov)
+
+
+def mix(
+    result: FilterResult, prior: NDArray, runs: int, batch: bool, settings: dict[str, Any]
+) -> FilterResult:
+    """The mixture of a batch of ``runs x K`` component results with prior weights ``prior``."""
+    count = prior.size
+    events = result.events
+    angles = tuple(result.settings.get("angle_states", ()))
+    log_predictive, log_filtered = _log_weights(events, prior, runs)
+    predictive, filtered = np.exp(log_predictive), np.exp(log_filtered)
+
+    def split_axis(array: NDArray) -> NDArray:
+        return array.reshape(runs, count, *array.shape[1:])
+
+    predicted_mean, predicted_cov = merge(
+        predictive, split_axis(events.predicted_mean), split_axis(events.predicted_cov), angles
+    )
+    filtered_mean, filtered_cov = merge(
+        filtered, split_axis(events.filtered_mean), split_axis(events.filtered_cov), angles
+    )
+    innovation, innovation_cov, used, nis = _mixture_innovations(events, predictive, runs, count)
+    rejected = split_axis(events.rejected).any(axis=1)
+    log_likelihood = logsumexp(np.log(predictive) + split_axis(events.log_likelihood), axis=1)
+    n = result.x.shape[-1]
+    grid = result.grid_events
+    squeeze = (lambda a: a) if batch else (lambda a: a[0])
+    mixed_events = Events(
+        time=events.time,
+        fresh_noise=events.fresh_noise,
+        sensors=events.sensors,
+        predicted_mean=squeeze(predicted_mean),
+        predicted_cov=squeeze(predicted_cov),
+        filtered_mean=squeeze(filtered_mean),
+        filtered_cov=squeeze(filtered_cov),
+        cross_cov=None,
+        transition=None,
+        innovation=squeeze(innovation),
+        innovation_cov=squeeze(innovation_cov),
+        used=squeeze(used),
+        rejected=squeeze(rejected),
+        nis=squeeze(nis),
+        dof=squeeze(used.sum(axis=-1)),
+        log_likelihood=squeeze(log_likelihood),
+    )
+    return FilterResult(
+        name=result.name,
+        scenario=result.scenario,
+        settings={**result.settings, **settings},
+        t=result.t,
+        x=squeeze(filtered_mean[:, grid, :n]),
+        P=squeeze(filtered_cov[:, grid, :n, :n]),
+        grid_events=grid,
+        events=mixed_events,
+        sqrt_fallbacks=squeeze(result.sqrt_fallbacks.reshape(runs, count).sum(axis=1)),
+        components=result,
+        weights=squeeze(filtered),
+    )
+
+
+def _mixture_innovations(
+    events: Events, predictive: NDArray, runs: int, count: int
+) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """The innovation of the mixture's moment-matched prediction, its covariance, the
+    samples every component used, and the NIS over those."""
+    innovation = events.innovation.reshape(runs, count, *events.innovation.shape[1:])
+    cov = events.innovation_cov.reshape(runs, count, *events.innovation_cov.shape[1:])
+    used = events.used.reshape(runs, count, *events.used.shape[1:]).all(axis=1)
+    values = np.where(used[:, None], innovation, 0.0)
+    mean = np.sum(predictive[..., None] * values, axis=1)
+    deviations = values - mean[:, None]
+    spread = deviations[..., :, None] * deviations[..., None, :]
+    mixed = np.sum(predictive[..., None, None] * (cov + spread), axis=1)
+    both = used[..., :, None] & used[..., None, :]
+    width = used.shape[-1]
+    solvable = np.where(both, mixed, 0.0) + np.where(used, 0.0, 1.0)[..., None] * np.eye(width)
+    nis = np.einsum("rjk,rjk->rj", mean, np.linalg.solve(solvable, mean[..., None])[..., 0])
+    return np.where(used, mean, np.nan), np.where(both, mixed, 0.0), used, nis
