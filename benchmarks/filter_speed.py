@@ -30,7 +30,9 @@ Before timing, the script checks that the contenders compute the same thing: the
 model against :mod:`agv.model` (1e-12), and each peer's estimate against the package's.
 The machine is shared, so the repeats are interleaved (each repeat runs every contender
 once, in a rotating order) and each ratio is the median over the repeats of the ratio
-within a repeat; the load average is printed before and after.
+within a repeat; the load average is printed before and after. Both the wall-clock time
+and the CPU time of the process are reported: on a loaded machine the CPU time leaves out
+the waits for a core, which the wall-clock time counts.
 """
 
 from __future__ import annotations
@@ -125,10 +127,33 @@ def contenders(seed: int, batch: int) -> dict[str, Callable[[], object]]:
     return calls
 
 
-def timed(call: Callable[[], object]) -> float:
-    started = time.perf_counter()
+def timed(call: Callable[[], object]) -> tuple[float, float]:
+    """Wall-clock and CPU seconds (this process) of one call."""
+    wall, cpu = time.perf_counter(), time.process_time()
     call()
-    return time.perf_counter() - started
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
+def report(times: dict[str, list[float]], kind: str) -> None:
+    """Medians of the times, and of the ratios within each repeat, against the targets."""
+    print(f"\n{kind} seconds per call")
+    for name, values in times.items():
+        print(
+            f"  {name:18s} median {statistics.median(values):7.3f}  "
+            f"range {min(values):.3f}-{max(values):.3f}"
+        )
+    print(f"{kind} ratios (median of the ratio within each repeat)")
+    for label, (top, bottom, target) in RATIOS.items():
+        if top not in times or bottom not in times:
+            print(f"  {label:42s} not measured")
+            continue
+        ratios = [a / b for a, b in zip(times[top], times[bottom], strict=True)]
+        median = statistics.median(ratios)
+        verdict = "met" if median <= target else f"MISSED by {median / target:.2f}x"
+        print(
+            f"  {label:42s} {median:6.3f}  range {min(ratios):.3f}-{max(ratios):.3f}  "
+            f"(target <= {target:g}: {verdict})"
+        )
 
 
 def main() -> None:
@@ -149,30 +174,17 @@ def main() -> None:
         return
 
     names = list(calls)
-    times: dict[str, list[float]] = {name: [] for name in names}
+    wall: dict[str, list[float]] = {name: [] for name in names}
+    cpu: dict[str, list[float]] = {name: [] for name in names}
     for repeat in range(args.repeats):
         shift = repeat % len(names)
         for name in names[shift:] + names[:shift]:
-            times[name].append(timed(calls[name]))
-    print(f"\nseconds per call over {args.repeats} interleaved repeats")
-    for name in names:
-        values = times[name]
-        print(
-            f"  {name:18s} median {statistics.median(values):7.3f}  "
-            f"range {min(values):.3f}-{max(values):.3f}"
-        )
-    print("\nratios (median of the ratio within each repeat)")
-    for label, (top, bottom, target) in RATIOS.items():
-        if top not in times or bottom not in times:
-            print(f"  {label:42s} not measured")
-            continue
-        ratios = [a / b for a, b in zip(times[top], times[bottom], strict=True)]
-        median = statistics.median(ratios)
-        verdict = "met" if median <= target else f"MISSED by {median / target:.2f}x"
-        print(
-            f"  {label:42s} {median:6.3f}  range {min(ratios):.3f}-{max(ratios):.3f}  "
-            f"(target <= {target:g}: {verdict})"
-        )
+            seconds, processor = timed(calls[name])
+            wall[name].append(seconds)
+            cpu[name].append(processor)
+    print(f"\n{args.repeats} interleaved repeats")
+    report(wall, "wall-clock")
+    report(cpu, "CPU (time.process_time)")
     print(f"\nload average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 
