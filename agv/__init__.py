@@ -14,12 +14,14 @@ __version__ = "0.1.0"
 
 _MODULES = (
     "analysis",
+    "bound",
     "codegen",
     "evaluation",
     "experiments",
     "filters",
     "measurements",
     "model",
+    "observability",
     "params",
     "plotting",
     "scenario",

@@ -79,7 +79,7 @@ def _expressions(params: VehicleParams, variant: str, ipy_slip: bool, kind: str)
     from agv import symbolic as sym
 
     rhs = _state_derivative(variant, ipy_slip)
-    values = dict(zip(_model_parameter_symbols(), _parameter_values(params), strict=True))
+    values = parameter_substitution(params)
     if kind == "f":
         return codegen.substitute_numbers(list(rhs), values)
     entries = [*rhs, *rhs.jacobian(sym.STATE), *rhs.jacobian(sym.INPUT)]
@@ -191,6 +191,18 @@ def _energy_function() -> Callable:
     from agv import symbolic as sym
 
     return _lambdify([*sym.STATE, *_model_parameter_symbols()], [sym.physical_kinetic_energy()])
+
+
+def parameter_substitution(params: VehicleParams | None = None) -> dict:
+    """The numbers of the model's parameter symbols (``r_P, L, a, b, I_Py, I_Pz`` and the
+    range's softening ``epsilon``) for one vehicle, to substitute into expressions."""
+    from agv import symbolic as sym
+
+    values = _parameter_values(_resolve_params(params))
+    return {
+        **dict(zip(_model_parameter_symbols(), values, strict=True)),
+        sym.epsilon: RANGE_SOFTENING,
+    }
 
 
 @cache

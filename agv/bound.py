@@ -1,0 +1,168 @@
+"""The posterior Cramer-Rao bound: how well any estimator could do on this problem.
+
+The posterior (Bayesian) Cramer-Rao bound of Tichavsky, Muravchik and Nehorai (1998) is
+the inverse of the Bayesian information matrix ``J_k``: no estimator of ``x_k`` from the
+samples up to ``t_k`` has a mean squared error below ``J_k^-1``. Its recursion needs the
+inverse of the process noise's covariance, and here the torque noise reaches the states
+only through ``D`` (6 x 2): ``D Q D^T`` is singular. The covariance form avoids the
+inverse (Ristic, Arulampalam and Gordon 2004, ch. 4):
+
+    predict  P <- A P A^T (+ blockdiag(0, Q) where a new step's noise enters),
+    update   P^-1 <- P^-1 + H^T R^-1 H,
+
+on the same timeline as the exact-timing filter (the noise held over each grid step in
+the augmented state, samples at their own times), started from ``P_0``, with the
+Jacobians ``A`` and ``H`` evaluated on the *true* trajectory of each run. That is the
+Riccati recursion of an extended Kalman filter that knew where to linearise; for a linear
+system it is the Kalman filter's covariance, the exact bound. For a nonlinear one it is an
+approximation of the bound: the exact recursion averages products of Jacobians over the
+trajectories *inside* the recursion, this one runs along each trajectory and averages at
+the end. It averages information, ``J_k = mean over runs of P_k^-1``, whose inverse is
+the smaller of the two natural averages (the matrix inverse is convex), as a lower bound
+should be.
+
+The expectation is over the truths, and they must come from the prior: a bound is a
+statement about the Bayesian ensemble. Truths that all start exactly at the origin with
+``theta = 0`` (the report's case study) sit where the range carries no first-order
+information on ``y``; along them the recursion sees none, and its "bound" lies above what
+a filter achieves. Draw the runs' initial states from ``N(x0, P0)``
+(:func:`agv.simulation.simulate_many` with ``start="prior"``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agv.filters.gaussian import symmetrize
+from agv.filters.system import AgvSystem, Method, System
+from agv.filters.timeline import build_timeline
+from agv.measurements import Measurements
+from agv.scenario import Scenario
+
+
+class Truths(Protocol):
+    """What the bound needs of a run or a batch (:class:`agv.simulation.Run`, ``Batch``)."""
+
+    scenario: Scenario
+    x: NDArray[np.float64]
+    input_noise: NDArray[np.float64]
+    measurements: Measurements
+
+
+@dataclass(frozen=True, eq=False)
+class Bound:
+    """The posterior Cramer-Rao bound on the scenario's grid.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (K + 1,)
+        The grid, s.
+    cov : numpy.ndarray, shape (K + 1, 6, 6)
+        The bound ``J_k^-1``, with ``J_k`` the runs' average information.
+    runs_cov : numpy.ndarray, shape (R, K + 1, 6, 6)
+        Each run's covariance-form recursion along its own truth.
+    """
+
+    t: NDArray[np.float64]
+    cov: NDArray[np.float64]
+    runs_cov: NDArray[np.float64]
+
+    @property
+    def std(self) -> NDArray[np.float64]:
+        """Square roots of the bound's diagonal, the smallest achievable RMSE per state."""
+        return np.sqrt(np.diagonal(self.cov, axis1=-2, axis2=-1))
+
+
+def posterior_crb(
+    truths: Truths,
+    *,
+    P0: NDArray[np.float64] | None = None,
+    method: Method = "rk4",
+    system: System | None = None,
+) -> Bound:
+    """The posterior Cramer-Rao bound of ``truths`` (a run or a batch), covariance form.
+
+    Parameters
+    ----------
+    truths : Run or Batch
+        The true trajectories on the grid (``x``), the noise each step held
+        (``input_noise``), and the samples (``measurements``: their times and sensors set
+        the timeline; a NaN sample is missing and brings no information).
+    P0 : array_like, shape (6, 6), optional
+        Initial covariance; the scenario's by default.
+    method : {"rk4", "euler"}
+        How the Jacobians of each prediction interval are computed.
+    system : System, optional
+        Another model (a :class:`agv.filters.system.LinearSystem` for checks).
+
+    Returns
+    -------
+    Bound
+    """
+    scenario = truths.scenario
+    system = AgvSystem(scenario.params, method) if system is None else system
+    n = system.state_size
+    truth = np.asarray(truths.x, dtype=float).reshape(-1, *np.shape(truths.x)[-2:])
+    noise = np.asarray(truths.input_noise, dtype=float).reshape(truth.shape[0], -1, 2)
+    runs = truth.shape[0]
+    measurements = truths.measurements
+    missing = np.isnan(np.asarray(measurements.values).reshape(runs, -1))
+    timeline = build_timeline(scenario, measurements, "exact")
+    grid = scenario.grid
+    P0 = scenario.P0 if P0 is None else np.asarray(P0, dtype=float)
+    na = n + system.noise_size
+    cov = np.zeros((runs, na, na))
+    cov[:, :n, :n] = P0
+    cov[:, n:, n:] = scenario.input_noise_cov
+    state = truth[:, 0]
+    grid_cov = np.empty((runs, grid.size, n, n))
+    step = 0
+    for j, event in enumerate(timeline.events):
+        if j:
+            A = np.zeros((runs, na, na))
+            F = np.broadcast_to(np.eye(n), (runs, n, n))
+            D = np.zeros((runs, n, system.noise_size))
+            for duration, nominal in event.pieces:
+                state, F_piece, D_piece = system.flow_jacobians(
+                    state, nominal + noise[:, step], duration
+                )
+                F, D = F_piece @ F, F_piece @ D + D_piece
+            A[:, :n, :n], A[:, :n, n:] = F, D
+            if not event.fresh_noise:
+                A[:, n:, n:] = np.eye(system.noise_size)
+            cov = A @ cov @ np.swapaxes(A, 1, 2)
+        if event.fresh_noise:
+            step = int(np.searchsorted(grid, event.time))
+            state = truth[:, step]  # back onto the exact truth at every grid time
+            cov[:, n:, :] = 0.0
+            cov[:, :, n:] = 0.0
+            cov[:, n:, n:] = scenario.input_noise_cov
+        if event.records.size:
+            cov = _information_update(system, cov, state, event, ~missing[:, event.records])
+        if event.fresh_noise:
+            grid_cov[:, step] = cov[:, :n, :n]
+    information = np.linalg.inv(grid_cov).mean(axis=0)
+    return Bound(t=grid, cov=symmetrize(np.linalg.inv(information)), runs_cov=grid_cov)
+
+
+def _information_update(
+    system: System, cov: NDArray, state: NDArray, event, present: NDArray
+) -> NDArray:
+    """``P <- (P^-1 + H^T R^-1 H)^-1`` in Joseph form (``P`` may be singular)."""
+    n = system.state_size
+    rows = system.measurement_jacobian(state, event.sensors) * present[:, :, None]
+    H = np.zeros((cov.shape[0], len(event.sensors), cov.shape[1]))
+    H[:, :, :n] = rows
+    noise = np.diag(event.variances)
+    cross = cov @ np.swapaxes(H, 1, 2)
+    innovation_cov = H @ cross + noise
+    gain = np.swapaxes(np.linalg.solve(innovation_cov, np.swapaxes(cross, 1, 2)), 1, 2)
+    keep = np.eye(cov.shape[1]) - gain @ H
+    updated = keep @ cov @ np.swapaxes(keep, 1, 2) + (gain * event.variances) @ np.swapaxes(
+        gain, 1, 2
+    )
+    return symmetrize(updated)

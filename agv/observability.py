@@ -1,0 +1,211 @@
+"""Nonlinear observability: which states the sensors determine, where, and how well.
+
+A state is locally observable from the sensors if the outputs and their time derivatives
+along the motion, the Lie derivatives ``L_f^k h``, determine it: the rank test asks
+whether the Jacobian of
+
+    [h(x), L_f h(x), L_f^2 h(x), ...],   L_f^(k+1) h = d(L_f^k h)/dx f(x, u),
+
+with respect to the state has full rank 6 (Hermann and Krener 1977). Everything here is
+derived in sympy from :mod:`agv.symbolic` (the equations of motion and the sensors), with
+the torques held at given values (the derivatives of the inputs are zero on each piece
+of the piecewise-constant profile).
+
+The rank says yes or no; how *well* a state is determined is a matter of scale. For the
+smallest singular value and the condition number along a trajectory the matrix is made
+dimensionless: each row ``L_f^k h_i`` is divided by the sensor's noise standard deviation
+and multiplied by ``T^k`` (a time scale: an output's ``k``-th derivative times ``T^k`` is
+its change over ``T``), and each column multiplied by the prior standard deviation of its
+state. A singular value of 1 then means: over ``T`` the sensors see a change of one noise
+standard deviation when the state moves by one prior standard deviation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+import sympy as sp
+from numpy.typing import ArrayLike, NDArray
+
+from agv import symbolic as sym
+from agv.model import SENSOR_NAMES, parameter_substitution
+from agv.params import VehicleParams
+
+
+def _check_sensors(sensors: Sequence[str]) -> tuple[str, ...]:
+    if isinstance(sensors, str):
+        raise TypeError("sensors must be a sequence of names, not a single string")
+    names = tuple(sensors)
+    unknown = sorted(set(names) - set(SENSOR_NAMES))
+    if unknown or not names:
+        raise ValueError(f"sensors must be a non-empty selection of {SENSOR_NAMES}, got {names}")
+    return names
+
+
+@cache
+def lie_derivatives(order: int, sensors: tuple[str, ...] = SENSOR_NAMES) -> sp.Matrix:
+    """``[L_f^k h_i]`` for ``k = 0..order`` and each sensor, stacked by order then sensor.
+
+    In the state and input symbols of :mod:`agv.symbolic`, with the parameters ``a``,
+    ``b``, ``r_P``, ``L``, ``I_Py``, ``I_Pz`` and the range's softening as symbols.
+    """
+    if isinstance(order, bool) or not isinstance(order, int) or order < 0:
+        raise ValueError(f"order must be a non-negative integer, got {order!r}")
+    sensors = _check_sensors(sensors)
+    f = sym.state_derivative("derived")
+    outputs = sym.measurement_model()
+    rows = [outputs[name] for name in sensors]
+    stacked = list(rows)
+    for _ in range(order):
+        rows = [(sp.Matrix([row]).jacobian(sym.STATE) * f)[0] for row in rows]
+        stacked += rows
+    return sp.Matrix(stacked)
+
+
+@cache
+def observability_matrix(order: int, sensors: tuple[str, ...] = SENSOR_NAMES) -> sp.Matrix:
+    """The Jacobian of :func:`lie_derivatives` in the state, ``(order + 1) m x 6``."""
+    return lie_derivatives(order, sensors).jacobian(sym.STATE)
+
+
+def symbolic_rank(
+    point: dict, order: int, sensors: Sequence[str] = SENSOR_NAMES
+) -> tuple[int, sp.Matrix]:
+    """The exact rank of the observability matrix at a point given by symbol values.
+
+    Parameters
+    ----------
+    point : dict
+        Values (numbers or expressions) for some of the state and input symbols, e.g.
+        ``{x: 0, y: 0, theta: 0, psi: 0, psi_dot: 0, phi_dot: 0}`` for rest at the
+        origin; the symbols left free are kept symbolic (generic values).
+    order, sensors
+        As for :func:`observability_matrix`.
+
+    Returns
+    -------
+    rank : int
+    matrix : sympy.Matrix
+        The matrix at the point, simplified.
+    """
+    matrix = observability_matrix(order, _check_sensors(sensors)).subs(point)
+    matrix = matrix.applyfunc(sp.simplify)
+    return matrix.rank(simplify=True), matrix
+
+
+@cache
+def _numeric(order: int, sensors: tuple[str, ...], params: VehicleParams):
+    from agv import codegen
+
+    values = parameter_substitution(params)
+    entries = codegen.substitute_numbers(list(observability_matrix(order, sensors)), values)
+    return codegen.generate([*sym.STATE, *sym.INPUT], entries, "numpy", "observability")
+
+
+def numeric_matrix(
+    states: ArrayLike,
+    inputs: ArrayLike,
+    order: int,
+    sensors: Sequence[str] = SENSOR_NAMES,
+    params: VehicleParams | None = None,
+) -> NDArray[np.float64]:
+    """The observability matrix at each of ``states`` with the torques ``inputs``.
+
+    Parameters
+    ----------
+    states : array_like, shape (N, 6)
+    inputs : array_like, shape (N, 2) or (2,)
+    order, sensors
+        As for :func:`observability_matrix`.
+    params : VehicleParams, optional
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, (order + 1) m, 6)
+    """
+    sensors = _check_sensors(sensors)
+    states = np.atleast_2d(np.asarray(states, dtype=float))
+    inputs = np.broadcast_to(np.asarray(inputs, dtype=float), (states.shape[0], 2))
+    function = _numeric(order, sensors, params or VehicleParams())
+    out = function(*states.T, *inputs.T)
+    return out.T.reshape(states.shape[0], (order + 1) * len(sensors), 6)
+
+
+@dataclass(frozen=True, eq=False)
+class LocalObservability:
+    """The scaled observability matrix's singular values along a trajectory.
+
+    Attributes
+    ----------
+    singular_values : numpy.ndarray, shape (N, 6)
+        Largest first.
+    rank : numpy.ndarray of int, shape (N,)
+        Numerical rank: singular values above ``tolerance`` times the largest.
+    weakest : numpy.ndarray, shape (N, 6)
+        The right singular vector of the smallest singular value: the combination of
+        (scaled) states the sensors see least, sign-normalised.
+    """
+
+    singular_values: NDArray[np.float64]
+    rank: NDArray[np.int64]
+    weakest: NDArray[np.float64]
+
+    @property
+    def smallest(self) -> NDArray[np.float64]:
+        """The smallest singular value at each point."""
+        return self.singular_values[:, -1]
+
+    @property
+    def condition(self) -> NDArray[np.float64]:
+        """Largest over smallest singular value (infinite where the rank is deficient)."""
+        with np.errstate(divide="ignore"):
+            return self.singular_values[:, 0] / self.singular_values[:, -1]
+
+
+def local_observability(
+    states: ArrayLike,
+    inputs: ArrayLike,
+    *,
+    order: int,
+    sensors: Sequence[str],
+    noise_std: Sequence[float],
+    state_std: ArrayLike,
+    time_scale: float,
+    params: VehicleParams | None = None,
+    tolerance: float = 1e-9,
+) -> LocalObservability:
+    """Scaled singular values of the observability matrix at each of ``states``.
+
+    Parameters
+    ----------
+    states, inputs, order, sensors, params
+        As for :func:`numeric_matrix`.
+    noise_std : sequence of float
+        Each sensor's noise standard deviation (its row's unit).
+    state_std : array_like, shape (6,)
+        Each state's scale (its column's unit), e.g. the prior standard deviations.
+    time_scale : float
+        ``T``, s: the row of ``L_f^k h`` is multiplied by ``T^k``.
+    tolerance : float
+        Relative threshold of the numerical rank.
+
+    Returns
+    -------
+    LocalObservability
+    """
+    sensors = _check_sensors(sensors)
+    matrix = numeric_matrix(states, inputs, order, sensors, params)
+    noise_std = np.asarray(noise_std, dtype=float)
+    if noise_std.shape != (len(sensors),) or np.any(noise_std <= 0):
+        raise ValueError(f"noise_std must hold {len(sensors)} positive values")
+    rows = np.concatenate([time_scale**k / noise_std for k in range(order + 1)])
+    scaled = matrix * rows[:, None] * np.asarray(state_std, dtype=float)
+    _, values, vectors = np.linalg.svd(scaled)
+    weakest = vectors[:, -1, :]
+    largest = np.argmax(np.abs(weakest), axis=1)
+    weakest = weakest * np.sign(weakest[np.arange(weakest.shape[0]), largest])[:, None]
+    rank = np.sum(values > tolerance * values[:, :1], axis=1)
+    return LocalObservability(values, rank, weakest)
