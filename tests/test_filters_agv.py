@@ -174,3 +174,17 @@ def test_samples_outside_the_scenario_or_from_unknown_sensors_are_refused(scenar
     )  # fmt: skip
     with pytest.raises(ValueError, match="d_a"):
         filters.ekf(run.measurements, reduced, run.x0_estimate)
+
+
+def test_the_gate_of_a_gaussian_sum_decides_for_the_whole_mixture(scenario, run):
+    """On seed 3 the single gated EKF locks out good samples; the gated Gaussian sum, whose
+    gate tests each sample against the mixture's predictive spread, does not, and every
+    component uses the same samples."""
+    single = filters.ekf(run.measurements, scenario, run.x0_estimate, gate=0.999)
+    mixture = filters.ekf(run.measurements, scenario, run.x0_estimate, gate=0.999, components=9)
+    assert single.events.rejected.sum() > 100
+    assert mixture.events.rejected.sum() < 0.01 * len(run.measurements)
+    used = mixture.components.events.used.reshape(9, *mixture.components.events.used.shape[1:])
+    assert np.all(used == used[:1])
+    late = run.t > 10
+    assert np.max(np.abs(errors(mixture.x, run.x)[late, :3])) < 0.05

@@ -27,8 +27,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from agv.filters import mixture
-from agv.filters.forward import Prediction, forward
-from agv.filters.gaussian import Correction, correct, select_samples, symmetrize, wrap_columns
+from agv.filters.forward import Decide, Prediction, forward
+from agv.filters.gaussian import Correction, correct, symmetrize, wrap_columns
 from agv.filters.problem import Problem, prepare
 from agv.filters.result import FilterResult
 from agv.filters.system import Method, System
@@ -105,10 +105,30 @@ def ekf(
         raise TypeError(f"iterations must be an integer, got {type(iterations).__name__}")
     if iterations < 1:
         raise ValueError(f"iterations must be at least 1, got {iterations}")
+    options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
+    options |= {"gate": gate, "iterations": iterations, "system": system}
     if mixture.split(components)[0].size > 1:
-        options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
-        options |= {"gate": gate, "iterations": iterations, "system": system}
-        return mixture.gaussian_sum(ekf, measurements, scenario, x0, P0, components, options)
+        return mixture.gaussian_sum(_run, measurements, scenario, x0, P0, components, options)
+    return _run(measurements, scenario, x0, P0=P0, groups=None, **options)
+
+
+def _run(
+    measurements: Measurements,
+    scenario: Scenario,
+    x0: ArrayLike,
+    *,
+    P0: ArrayLike | None,
+    method: Method,
+    timing: Timing,
+    variant: Variant,
+    slips: Collection[str],
+    gate: float | None,
+    iterations: int,
+    system: System | None,
+    groups: mixture.Groups | None,
+) -> FilterResult:
+    """The EKF of :func:`ekf` on a single Gaussian prior (per run, or per component of
+    ``groups``)."""
     problem = prepare(
         measurements,
         scenario,
@@ -136,8 +156,11 @@ def ekf(
         "ekf" if iterations == 1 else "iekf",
         settings,
         lambda mean, cov, event: _predict(problem, mean, cov, event),
-        lambda mean, cov, event, values: _update(problem, mean, cov, event, values, iterations),
+        lambda mean, cov, event, values, decide: _update(
+            problem, mean, cov, event, values, iterations, decide
+        ),
         keeps_transition=True,
+        groups=groups,
     )
 
 
@@ -176,6 +199,7 @@ def _update(
     event: Event,
     values: NDArray,
     iterations: int,
+    decide: Decide,
 ) -> Correction:
     system = problem.system
     n = system.state_size
@@ -195,9 +219,7 @@ def _update(
         cross = cov @ np.swapaxes(H, 1, 2)
         innovation_cov = H @ cross + noise
         if used is None:
-            used, rejected = select_samples(
-                values, residual, innovation_cov, problem.gate_threshold
-            )
+            used, rejected = decide(values, residual, innovation_cov)
         correction = correct(
             mean, cov, residual, cross, innovation_cov, event.variances, used, rejected, H
         )

@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agv.filters.gaussian import Correction
+from agv.filters.gaussian import Correction, select_samples
+from agv.filters.mixture import Groups
 from agv.filters.problem import Problem
 from agv.filters.result import Events, FilterResult
 from agv.filters.timeline import Event
@@ -42,7 +43,10 @@ class Prediction:
 
 
 Predict = Callable[[NDArray, NDArray, Event], Prediction]
-Update = Callable[[NDArray, NDArray, Event, NDArray], Correction]
+#: ``decide(values, innovation, innovation_cov) -> (used, rejected)``: which samples an
+#: update uses (see :func:`agv.filters.gaussian.select_samples`).
+Decide = Callable[[NDArray, NDArray, NDArray], tuple[NDArray, NDArray]]
+Update = Callable[[NDArray, NDArray, Event, NDArray, Decide], Correction]
 
 
 def initial_moments(problem: Problem) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -65,6 +69,7 @@ def forward(
     *,
     keeps_transition: bool,
     sqrt_fallbacks: Callable[[], NDArray[np.int64]] | None = None,
+    groups: Groups | None = None,
 ) -> FilterResult:
     """Run a filter over every event of ``problem`` and collect its result.
 
@@ -81,6 +86,10 @@ def forward(
         Whether ``predict`` returns a transition Jacobian to keep.
     sqrt_fallbacks : callable, optional
         Called at the end for the count of square-root fallbacks per run.
+    groups : Groups, optional
+        When the runs are the components of Gaussian sums: the gate then decides on each
+        sample for a whole mixture, from its predictive moments, and every component of it
+        uses the same samples, so that their likelihoods stay comparable.
     """
     events = problem.timeline.events
     runs, na, count, width = problem.runs, problem.augmented_size, len(events), 0
@@ -103,6 +112,19 @@ def forward(
     if transition is not None:
         transition[:, 0] = np.eye(na)
     values = problem.values
+    if groups is None:
+
+        def decide(values: NDArray, innovation: NDArray, innovation_cov: NDArray):
+            return select_samples(values, innovation, innovation_cov, problem.gate_threshold)
+
+    else:
+        log_weights = np.tile(np.log(groups.weights), groups.runs)
+
+        def decide(values: NDArray, innovation: NDArray, innovation_cov: NDArray):
+            return groups.select(
+                values, innovation, innovation_cov, log_weights, problem.gate_threshold
+            )
+
     for j, event in enumerate(events):
         if j:
             prediction = predict(mean, cov, event)
@@ -114,8 +136,10 @@ def forward(
         predicted_cov[:, j] = cov
         size = event.records.size
         if size:
-            correction = update(mean, cov, event, values[:, event.records])
+            correction = update(mean, cov, event, values[:, event.records], decide)
             mean, cov = correction.mean, correction.cov
+            if groups is not None:
+                log_weights += correction.log_likelihood
             innovation[:, j, :size] = correction.innovation
             innovation_cov[:, j, :size, :size] = correction.innovation_cov
             used[:, j, :size] = correction.used

@@ -22,6 +22,7 @@ covariance (moment matching), which is what NEES tests.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -78,6 +79,40 @@ def split(
     return grid * spread, weights, float(ratio)
 
 
+@dataclass(frozen=True, eq=False)
+class Groups:
+    """How a batch of filter runs forms Gaussian sums: ``runs`` mixtures of ``K``
+    components each, run-major (component ``c`` of run ``r`` is entry ``r K + c``)."""
+
+    runs: int
+    weights: NDArray[np.float64]
+
+    def select(
+        self,
+        values: NDArray,
+        innovation: NDArray,
+        innovation_cov: NDArray,
+        log_weights: NDArray,
+        threshold: float,
+    ) -> tuple[NDArray, NDArray]:
+        """Which samples every component of a mixture uses: those present and inside the
+        gate of the mixture's predictive distribution (moment-matched with the current
+        weights), the same for all its components."""
+        count = self.weights.size
+        present = ~np.isnan(values)
+        if np.isinf(threshold):
+            return present, np.zeros_like(present)
+        log_w = log_weights.reshape(self.runs, count)
+        w = np.exp(log_w - logsumexp(log_w, axis=1, keepdims=True))[:, :, None]
+        nu = np.where(present, innovation, 0.0).reshape(self.runs, count, -1)
+        variance = np.diagonal(innovation_cov, axis1=-2, axis2=-1).reshape(nu.shape)
+        mean = np.sum(w * nu, axis=1)
+        spread = np.sum(w * (variance + (nu - mean[:, None]) ** 2), axis=1)
+        outside = np.repeat(mean**2 > threshold * spread, count, axis=0)
+        rejected = present & outside
+        return present & ~rejected, rejected
+
+
 def gaussian_sum(
     estimator: Callable[..., FilterResult],
     measurements: Measurements,
@@ -92,8 +127,8 @@ def gaussian_sum(
     Parameters
     ----------
     estimator : callable
-        :func:`agv.filters.ekf` or :func:`agv.filters.ukf`, called with ``settings`` and
-        ``components=1`` on a batch of runs x components.
+        The single-Gaussian filter (the EKF's or the UKF's), called with ``settings`` and
+        ``groups`` on a batch of runs x components.
     measurements, scenario, x0, P0
         As for the estimator.
     components : int
@@ -127,7 +162,7 @@ def gaussian_sum(
         scenario,
         component_x0.reshape(runs * components, -1),
         P0=symmetrize(component_P0),
-        components=1,
+        groups=Groups(runs, weights),
         **settings,
     )
     return mix(result, weights, runs, batch, {**settings, "components": components})
@@ -197,7 +232,7 @@ def mix(
     )
     innovation, innovation_cov, used, nis = _mixture_innovations(events, predictive, runs, count)
     rejected = split_axis(events.rejected).any(axis=1)
-    log_likelihood = logsumexp(np.log(predictive) + split_axis(events.log_likelihood), axis=1)
+    log_likelihood = logsumexp(log_predictive + split_axis(events.log_likelihood), axis=1)
     n = result.x.shape[-1]
     grid = result.grid_events
     squeeze = (lambda a: a) if batch else (lambda a: a[0])

@@ -10,10 +10,13 @@ noise is replaced by the next step's fresh ``N(0, Q)`` (see :mod:`agv.filters.ti
   eigen-decomposition when the factor does not exist (counted in the result).
 * All points of all runs go through the model in one vectorised call per piece.
 * Angles are averaged as the weighted mean of their offsets from the central point,
-  wrapped: ``m = X_0 + sum_i W_i wrap(X_i - X_0)``. A bare ``atan2`` of weighted sines
-  and cosines (the report's choice) returns the mean wrapped into ``(-pi, pi]``, which
-  made its heading estimate jump by ``2 pi`` near 25 s, and it is biased when a weight is
-  negative (as ``W_m^(0)`` is for ``alpha < 1``).
+  wrapped: ``m = X_0 + sum_i W_i wrap(X_i - X_0)``, which is the weighted mean itself
+  whenever the points lie within ``pi`` of the centre. A bare ``atan2`` of weighted sines
+  and cosines (the report's choice) is another estimator: it returns the mean wrapped into
+  ``(-pi, pi]`` (the report's angle estimate jumped by ``2 pi``), it is biased for spread
+  points (the mean of the sines is not the sine of the mean), and with a negative centre
+  weight (``alpha < 1``; with the report's ``alpha = 1``, ``W_m^(0) = 0``) a wide spread
+  can turn it by ``pi``.
 * Every update draws fresh sigma points from the predicted moments.
 """
 
@@ -26,8 +29,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from agv._checks import positive, real
 from agv.filters import mixture
-from agv.filters.forward import Prediction, forward
-from agv.filters.gaussian import Correction, correct, select_samples, square_root, wrap
+from agv.filters.forward import Decide, Prediction, forward
+from agv.filters.gaussian import Correction, correct, square_root, wrap
 from agv.filters.problem import Problem, prepare
 from agv.filters.result import FilterResult
 from agv.filters.system import Method, System
@@ -81,10 +84,32 @@ def ukf(
     positive(alpha, "alpha")
     real(beta, "beta")
     real(kappa, "kappa")
+    options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
+    options |= {"gate": gate, "system": system, "alpha": alpha, "beta": beta, "kappa": kappa}
     if mixture.split(components)[0].size > 1:
-        options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
-        options |= {"gate": gate, "system": system, "alpha": alpha, "beta": beta, "kappa": kappa}
-        return mixture.gaussian_sum(ukf, measurements, scenario, x0, P0, components, options)
+        return mixture.gaussian_sum(_run, measurements, scenario, x0, P0, components, options)
+    return _run(measurements, scenario, x0, P0=P0, groups=None, **options)
+
+
+def _run(
+    measurements: Measurements,
+    scenario: Scenario,
+    x0: ArrayLike,
+    *,
+    P0: ArrayLike | None,
+    alpha: float,
+    beta: float,
+    kappa: float,
+    method: Method,
+    timing: Timing,
+    variant: Variant,
+    slips: Collection[str],
+    gate: float | None,
+    system: System | None,
+    groups: mixture.Groups | None,
+) -> FilterResult:
+    """The UKF of :func:`ukf` on a single Gaussian prior (per run, or per component of
+    ``groups``)."""
     problem = prepare(
         measurements,
         scenario,
@@ -124,11 +149,12 @@ def ukf(
         "ukf",
         settings,
         lambda mean, cov, event: _predict(problem, weights, sigma_points, mean, cov, event),
-        lambda mean, cov, event, values: _update(
-            problem, weights, sigma_points, mean, cov, event, values
+        lambda mean, cov, event, values, decide: _update(
+            problem, weights, sigma_points, mean, cov, event, values, decide
         ),
         keeps_transition=False,
         sqrt_fallbacks=lambda: fallbacks.copy(),
+        groups=groups,
     )
 
 
@@ -210,6 +236,7 @@ def _update(
     cov: NDArray,
     event: Event,
     values: NDArray,
+    decide: Decide,
 ) -> Correction:
     system = problem.system
     n = system.state_size
@@ -229,5 +256,5 @@ def _update(
     innovation = values - predicted
     if angle_rows:
         innovation[:, angle_rows] = wrap(innovation[:, angle_rows])
-    used, rejected = select_samples(values, innovation, innovation_cov, problem.gate_threshold)
+    used, rejected = decide(values, innovation, innovation_cov)
     return correct(mean, cov, innovation, cross, innovation_cov, event.variances, used, rejected)
