@@ -11,6 +11,13 @@ The report's formulas are kept as they are, including two that look wrong (see t
 
 ``wheel_inertia="disc"`` swaps in the textbook inertias of a solid disc instead, so that
 the effect of those choices can be measured.
+
+A third inconsistency concerns where the chassis sits. The report's ``l`` is the centre of
+mass of the whole vehicle, wheels included, yet its ``b`` and ``c`` put the chassis mass
+``Mv`` there (``Mv*l^2``, ``Mv*l``), as if the chassis's own centre were at ``l``. A uniform
+chassis has its centre half-way along it, ``(Lv - f) / 2`` behind the front axle.
+``chassis_position="own-centre"`` puts it there, which makes ``c`` the first moment of the
+whole vehicle's mass, ``total_mass * l``, as its name says.
 """
 
 from __future__ import annotations
@@ -21,6 +28,9 @@ from typing import Literal
 from agv._checks import positive, real
 
 WheelInertia = Literal["report", "disc"]
+ChassisPosition = Literal["report", "own-centre"]
+_WHEEL_INERTIAS = ("report", "disc")
+_CHASSIS_POSITIONS = ("report", "own-centre")
 
 #: Symbol (LaTeX), unit and meaning of every parameter and derived quantity, by name.
 DESCRIPTIONS = {
@@ -30,12 +40,13 @@ DESCRIPTIONS = {
     "Lv": ("L_V", "m", "vehicle length"),
     "L": ("L", "m", "wheelbase"),
     "d": ("d", "m", "half track"),
-    "f": ("f", "m", "front of the vehicle to the front axle"),
+    "f": ("L_f", "m", "front of the vehicle to the front axle"),
     "ra": ("r_A", "m", "front wheel radius"),
     "rp": ("r_P", "m", "rear wheel radius"),
     "sa": ("s_A", "m", "front wheel width"),
     "sp": ("s_P", "m", "rear wheel width"),
-    "l": ("l", "m", "centre of mass behind the front axle"),
+    "l": ("l", "m", "centre of mass of the whole vehicle, behind the front axle"),
+    "lG": ("l_G", "m", "centre of the chassis mass in b and c, behind the front axle"),
     "Iaz": ("I_{Az}", "kg m²", "front wheel, vertical axis"),
     "Ipz": ("I_{Pz}", "kg m²", "rear wheel, vertical axis"),
     "Iay": ("I_{Ay}", "kg m²", "front wheel, axle"),
@@ -80,12 +91,17 @@ class VehicleParams:
         ``"report"`` keeps the report's inertia formulas; ``"disc"`` uses those of a solid
         disc (spin ``m r^2 / 2``, about a diameter ``m r^2 / 4 + m s^2 / 12``), with each
         wheel's own mass.
+    chassis_position : {"report", "own-centre"}
+        Where ``b`` and ``c`` put the chassis mass (:attr:`lG`): ``"report"`` at the whole
+        vehicle's centre of mass ``l``, as the report does; ``"own-centre"`` at the
+        chassis's own centre, ``(Lv - f) / 2`` behind the front axle.
 
     Raises
     ------
     ValueError
-        If a mass or length is not a finite positive number, if ``f`` is negative, or if
-        the wheelbase (and with it the centre of mass) does not fit inside the vehicle.
+        If a mass or length is not a finite positive number, if ``f`` is negative, if the
+        wheelbase (and with it the centre of mass) does not fit inside the vehicle, or if
+        ``wheel_inertia`` or ``chassis_position`` is not one of its choices.
     """
 
     Mv: float = 352.0
@@ -100,6 +116,7 @@ class VehicleParams:
     sa: float = 0.178
     sp: float = 0.127
     wheel_inertia: WheelInertia = "report"
+    chassis_position: ChassisPosition = "report"
 
     def __post_init__(self) -> None:
         for name in _POSITIVE_FIELDS:
@@ -107,10 +124,12 @@ class VehicleParams:
         for name in _NONNEGATIVE_FIELDS:
             if real(getattr(self, name), name) < 0:
                 raise ValueError(f"{name} must be non-negative, got {getattr(self, name)}")
-        if self.wheel_inertia not in ("report", "disc"):
-            raise ValueError(
-                f"wheel_inertia must be 'report' or 'disc', got {self.wheel_inertia!r}"
-            )
+        for name, choices in (
+            ("wheel_inertia", _WHEEL_INERTIAS),
+            ("chassis_position", _CHASSIS_POSITIONS),
+        ):
+            if getattr(self, name) not in choices:
+                raise ValueError(f"{name} must be one of {choices}, got {getattr(self, name)!r}")
         if self.f >= self.Lv:
             raise ValueError(f"f must be shorter than the vehicle length Lv, got f={self.f}")
         if self.f + self.L > self.Lv:
@@ -129,6 +148,17 @@ class VehicleParams:
     def l(self) -> float:  # noqa: E743 - the report's name
         """Centre of mass behind the front axle, m (report: ``l``)."""
         return (self.L * self.mp + 0.5 * (self.Lv - self.f) * self.Mv) / self.total_mass
+
+    @property
+    def lG(self) -> float:
+        """Where ``b`` and ``c`` put the chassis mass ``Mv``, behind the front axle, m.
+
+        The report's ``l`` by default; the chassis's own centre ``(Lv - f) / 2`` with
+        ``chassis_position="own-centre"``.
+        """
+        if self.chassis_position == "own-centre":
+            return 0.5 * (self.Lv - self.f)
+        return self.l
 
     @property
     def Iaz(self) -> float:
@@ -172,7 +202,7 @@ class VehicleParams:
     def b(self) -> float:
         """Half the effective yaw inertia about the front axle midpoint, kg m^2."""
         return 0.5 * (
-            self.Mv * self.l**2
+            self.Mv * self.lG**2
             + self.mp * self.L**2
             + 2 * self.ma * self.d**2
             + self.Igz
@@ -183,12 +213,12 @@ class VehicleParams:
 
     @property
     def c(self) -> float:
-        """First moment of mass about the front axle, kg m: ``Mv l + mp L``."""
-        return self.Mv * self.l + self.mp * self.L
+        """First moment of mass about the front axle, kg m: ``Mv lG + mp L``."""
+        return self.Mv * self.lG + self.mp * self.L
 
     def primitive_values(self) -> dict[str, float]:
         """The values of the symbols used by :mod:`agv.symbolic`, by name."""
-        names = ("Mv", "ma", "mp", "L", "d", "l", "ra", "rp", "Iaz", "Ipz", "Iay", "Ipy", "Igz")
+        names = ("Mv", "ma", "mp", "L", "d", "lG", "ra", "rp", "Iaz", "Ipz", "Iay", "Ipy", "Igz")
         return {name: float(getattr(self, name)) for name in names}
 
 

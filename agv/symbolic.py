@@ -5,22 +5,29 @@ The derivation follows the steps of the book's first chapter:
 1. generalised coordinates ``q = (x, y, theta, psi, phi, phi_A1, phi_A2)``: the pose of the
    front axle midpoint, the steering angle, the spin of the rear wheel and of the two
    front wheels;
-2. five nonholonomic constraints ``A(q) q' = 0``: the front axle does not slip sideways, the
-   rear wheel rolls without slipping and without sideways slip, the front wheels roll;
-3. their null space ``q' = S(q) nu`` with the independent speeds ``nu = (phi', psi')``;
+2. five constraints ``A(q) q' = 0``, linear in the velocities: the front axle does not slip
+   sideways, the rear wheel rolls without slipping and without sideways slip, the front
+   wheels roll (four of them are nonholonomic, one combination is holonomic: see
+   :func:`constraint_structure`);
+3. their null space ``q' = N(q) nu`` with the independent speeds ``nu = (phi', psi')``
+   (the field :attr:`Derivation.S` holds ``N``);
 4. the kinetic energy of the chassis and of the three wheels (translation, spin, yaw);
 5. Lagrange-d'Alembert: the Euler-Lagrange expressions projected onto the null space,
-   ``S^T (d/dt dT/dq' - dT/dq - Q) = 0``, which gives ``M(psi) nu' + C(psi, nu) nu = tau``;
+   ``N^T (d/dt dT/dq' - dT/dq - Gamma) = 0``, which gives ``M(psi) nu' + C(psi, nu) nu = tau``;
 6. the report's constants ``a``, ``b`` and ``c`` read off the kinetic energy written in the
    body velocities, and the equations rewritten in them.
 
 The report's printed equations (:func:`report_equations`) are kept beside the derived ones
-so that the two can be compared term by term. Everything is computed once per process and
-cached.
+so that the two can be compared term by term, with the energy they keep
+(:func:`halved_yaw_energy`). Everything is computed once per process and cached. The
+symbols print in the book's notation: capital subscripts (``M_V``, ``I_{Pz}``), ``l_G``
+for where the chassis mass sits, ``v_parallel``, ``v_perp`` for the body velocities and
+``rho_0`` for the lidar's softening length.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from functools import cache
 
@@ -28,9 +35,9 @@ import sympy as sp
 from sympy.physics.mechanics import dynamicsymbols
 
 #: Names of the primitive parameters, as in :class:`agv.params.VehicleParams`.
-PRIMITIVE_NAMES = ("Mv", "ma", "mp", "L", "d", "l", "ra", "rp", "Iaz", "Ipz", "Iay", "Ipy", "Igz")
+PRIMITIVE_NAMES = ("Mv", "ma", "mp", "L", "d", "lG", "ra", "rp", "Iaz", "Ipz", "Iay", "Ipy", "Igz")
 _PRIMITIVE_LATEX = (
-    "M_V", "m_A", "m_P", "L", "d", "l", "r_A", "r_P", "I_Az", "I_Pz", "I_Ay", "I_Py", "I_Gz",
+    "M_V", "m_A", "m_P", "L", "d", "l_G", "r_A", "r_P", "I_Az", "I_Pz", "I_Ay", "I_Py", "I_Gz",
 )  # fmt: skip
 
 #: Parameters of the primitive model, by :class:`agv.params.VehicleParams` name.
@@ -67,29 +74,34 @@ class Derivation:
     constraint_names : tuple of str
         What each row of ``A`` says.
     S : sympy.Matrix
-        Null-space basis: ``q' = S(q) nu`` with ``nu = (phi', psi')``.
+        Null-space basis, the book's ``N(q)``: ``q' = N(q) nu`` with ``nu = (phi', psi')``.
     nu : sympy.Matrix
         The independent speeds ``(phi', psi')`` as functions of ``t``.
     kinetic_energy : sympy.Expr
         Kinetic energy of the chassis and the three wheels in ``q`` and ``q'``.
     body_energy : sympy.Expr
-        The same energy in the body velocities ``(v, w, theta', psi', phi')`` of the front
-        axle midpoint (``v`` along the chassis, ``w`` sideways), before the front axle's
-        no-slip constraint ``w = 0`` is imposed.
+        The same energy in the body velocities ``(v_par, v_perp, theta', psi', phi')`` of the
+        front axle midpoint (``v_par`` along the chassis, ``v_perp`` sideways), once the
+        front wheels' spins are replaced by their rolling constraints and before the front
+        axle's no-slip constraint ``v_perp = 0`` is imposed.
     body_velocities : tuple of sympy.Symbol
-        ``(v, w, theta', psi', phi')``.
+        ``(v_par, v_perp, theta', psi', phi')``.
     lumped : dict
-        ``{a: ..., b: ..., c: ...}`` read off ``body_energy``: ``a = d2T/dv2``,
-        ``b = (1/2) d2T/dtheta'2`` (so that ``T`` holds ``b theta'^2``), ``c = -d2T/dw dtheta'``.
+        ``{a: ..., b: ..., c: ...}`` read off ``body_energy``: ``a = d2T/dv_par2``,
+        ``b = (1/2) d2T/dtheta'2`` (so that ``T`` holds ``b theta'^2``),
+        ``c = -d2T/dv_perp dtheta'``.
     generalized_forces : sympy.Matrix
-        ``Q``, the torques' virtual work per coordinate.
+        The book's ``Gamma``: the torques' virtual work per coordinate.
     projected : sympy.Matrix
-        ``S^T (d/dt dT/dq' - dT/dq - Q)`` with the constraints imposed, in the state
+        ``N^T (d/dt dT/dq' - dT/dq - Gamma)`` with the constraints imposed, in the state
         symbols: the two equations of motion, each equal to zero.
     mass_matrix_primitive : sympy.Matrix
         ``M(psi)`` in the primitive parameters.
     mass_matrix, coriolis_vector : sympy.Matrix
         ``M(psi)`` and ``C(psi, nu) nu`` in ``a``, ``b``, ``Ipy``, ``Ipz``, ``rp``, ``L``.
+    trade : dict
+        ``{Mv: ..., Igz: ...}``: the two primitive parameters that ``a`` and ``b`` replace,
+        written in ``a``, ``b`` and the others.
     """
 
     q: sp.Matrix
@@ -106,6 +118,7 @@ class Derivation:
     mass_matrix_primitive: sp.Matrix
     mass_matrix: sp.Matrix
     coriolis_vector: sp.Matrix
+    trade: dict
 
 
 @dataclass(frozen=True)
@@ -147,6 +160,19 @@ class EquationsOfMotion:
         nu = sp.Matrix([phi_dot, psi_dot])
         return sp.expand((nu.T * self.mass_matrix * nu)[0] / 2)
 
+    def power_residual(self) -> sp.Expr:
+        """``nu^T (dM/dt nu / 2 - C nu)``, simplified.
+
+        Along any solution ``d/dt (nu^T M nu / 2) = nu^T tau`` plus this residual, since
+        ``M nu' = tau - C nu``. It is zero, for every ``M`` and ``C`` that come from one
+        kinetic energy, because Lagrange's equations make ``dM/dt - 2 C`` skew on ``nu``:
+        so the energy balance tests that identity, not the energy itself.
+        """
+        nu = sp.Matrix([phi_dot, psi_dot])
+        m_dot = self.mass_matrix.diff(psi) * psi_dot
+        residual = (nu.T * m_dot * nu)[0] / 2 - (nu.T * self.coriolis_vector)[0]
+        return _tidy(residual, (psi,))
+
 
 def _planar(angle: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
     """Unit vectors along and to the left of a heading ``angle``."""
@@ -160,12 +186,14 @@ def _half_square(vector: sp.Matrix) -> sp.Expr:
     return (vector.T * vector)[0] / 2
 
 
-def _tidy(expr: sp.Expr, angles: tuple[sp.Expr, ...]) -> sp.Expr:
+def _tidy(expr: sp.Expr, angles: tuple[sp.Expr, ...], eliminate: str = "sin") -> sp.Expr:
     """Simplify a rational expression in sines and cosines of ``angles``.
 
     Sines and cosines of sums are expanded, then numerator and denominator are reduced
     modulo ``sin^2 + cos^2 = 1`` (a polynomial remainder, exact and much faster than
-    :func:`sympy.simplify` on these expressions) and the fraction is cancelled.
+    :func:`sympy.simplify` on these expressions) and the fraction is cancelled. The
+    remainder leaves at most the first power of the function named by ``eliminate``
+    (``"sin"`` or ``"cos"``).
     """
     pairs = [(sp.Dummy("s"), sp.Dummy("c"), angle) for angle in angles]
     to_poly = {}
@@ -178,7 +206,8 @@ def _tidy(expr: sp.Expr, angles: tuple[sp.Expr, ...]) -> sp.Expr:
     for part in (numerator, denominator):
         part = sp.expand(part)
         for sin_symbol, cos_symbol, _ in pairs:
-            part = sp.rem(part, sin_symbol**2 + cos_symbol**2 - 1, sin_symbol)
+            variable = sin_symbol if eliminate == "sin" else cos_symbol
+            part = sp.rem(part, sin_symbol**2 + cos_symbol**2 - 1, variable)
         parts.append(part)
     reduced = sp.cancel(parts[0] / parts[1])
     back = {}
@@ -201,9 +230,7 @@ def derive() -> Derivation:
     Derivation
         Every intermediate result; cached, so later calls cost nothing.
     """
-    Mv, ma, mp, L, d, l, ra, rp = (  # noqa: E741 - the report's names
-        P[k] for k in ("Mv", "ma", "mp", "L", "d", "l", "ra", "rp")
-    )
+    Mv, ma, mp, L, d, lG, ra, rp = (P[k] for k in ("Mv", "ma", "mp", "L", "d", "lG", "ra", "rp"))
     Iaz, Ipz, Iay, Ipy, Igz = (P[k] for k in ("Iaz", "Ipz", "Iay", "Ipy", "Igz"))
 
     # 1. Generalised coordinates.
@@ -216,7 +243,7 @@ def derive() -> Derivation:
     wheel_along, wheel_left = _planar(qth + qpsi)
     origin = sp.Matrix([qx, qy])
     positions = {
-        "G": origin - l * along,
+        "G": origin - lG * along,
         "P": origin - L * along,
         "F1": origin + d * left,
         "F2": origin - d * left,
@@ -260,7 +287,9 @@ def derive() -> Derivation:
     energy = sp.expand(_tidy(chassis + rear + front, time_angles))
 
     # 6 (first half). The lumped constants from the energy in the body velocities.
-    v, w, th_d, ps_d, ph_d = sp.symbols(r"v w \dot{\theta} \dot{\psi} \dot{\varphi}", real=True)
+    v, w, th_d, ps_d, ph_d = sp.symbols(
+        r"v_\parallel v_\perp \dot{\theta} \dot{\psi} \dot{\varphi}", real=True
+    )
     body = {
         qd[0]: v * sp.cos(qth) - w * sp.sin(qth),
         qd[1]: v * sp.sin(qth) + w * sp.cos(qth),
@@ -324,6 +353,7 @@ def derive() -> Derivation:
         mass_matrix_primitive=mass_primitive,
         mass_matrix=mass,
         coriolis_vector=coriolis,
+        trade=trade,
     )
 
 
@@ -392,17 +422,18 @@ def state_derivative(variant: str = "derived") -> sp.Matrix:
     return equations(variant).state_derivative()
 
 
-#: The softening length of the lidar range, as a symbol.
-epsilon = sp.Symbol("epsilon", positive=True)
+#: The softening length of the lidar range, as a symbol (the book's ``rho_0``).
+epsilon = sp.Symbol("rho_0", positive=True)
 
 
 @cache
 def measurement_model(softening: sp.Expr = epsilon) -> dict:
     """The four sensors' noise-free outputs in the state symbols, by sensor name.
 
-    The lidar range is ``d_a = sqrt(x^2 + y^2 + epsilon^2)``: the softening ``epsilon``
-    keeps the range and its Jacobian smooth and finite at the origin, where the vehicle
-    starts (the exact range has no derivative there). :mod:`agv.model` sets epsilon.
+    The lidar range (the sensor ``"d_a"``, the book's ``rho``) is
+    ``sqrt(x^2 + y^2 + rho_0^2)``: the softening length ``rho_0`` (:data:`epsilon`) keeps
+    the range and its Jacobian smooth and finite at the origin, where the vehicle starts
+    (the exact range has no derivative there). :mod:`agv.model` sets it.
     """
     return {
         "phi_dot": phi_dot,
@@ -416,3 +447,220 @@ def difference_from_report() -> sp.Matrix:
     """Derived minus printed torques ``tau``, simplified: where the report differs."""
     diff = derived_equations().torques() - report_equations().torques()
     return _tidy_matrix(diff, (psi,)).applyfunc(sp.factor)
+
+
+def collected(expr: sp.Expr, keys: list) -> sp.Expr:
+    """``expr`` written as a sum over ``keys``, each coefficient in its shortest form.
+
+    For the page, not for computing: the coefficient of each key (a symbol or a product
+    of symbols) is reduced modulo ``sin^2 psi + cos^2 psi = 1`` keeping either squares of
+    sines or squares of cosines, whichever is shorter, and factored, so that
+    ``2 b r_P^2 (1 - cos^2 psi) / L^2`` prints as ``2 b r_P^2 sin^2 psi / L^2``. The
+    result equals ``expr``.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        A polynomial in ``keys``.
+    keys : list
+        Symbols or monomials to collect on; terms free of them form one more coefficient.
+    """
+    parts = sp.collect(sp.expand(expr), keys, evaluate=False)
+
+    def shortest(coefficient: sp.Expr) -> sp.Expr:
+        forms = [sp.factor(_tidy(coefficient, (psi,), way)) for way in ("sin", "cos")]
+        return min(forms, key=sp.count_ops)
+
+    return sp.Add(*(key * shortest(coefficient) for key, coefficient in parts.items()))
+
+
+def projected_mass_matrix() -> sp.Matrix:
+    """``N^T M_q N``: the mass matrix of the seven coordinates projected on the admissible ones.
+
+    ``M_q`` is the Hessian of the kinetic energy in the seven velocities ``q'``; with
+    ``q' = N nu`` the kinetic energy is ``nu^T (N^T M_q N) nu / 2``, and the projected
+    Euler-Lagrange equations have this matrix in front of ``nu'``. In the state symbols
+    and the primitive parameters, to compare with :attr:`Derivation.mass_matrix_primitive`.
+    """
+    result = derive()
+    velocities = result.q.diff(t)
+    hessian = sp.hessian(result.kinetic_energy, velocities)
+    projected = result.S.T * hessian * result.S
+    to_state = {result.q[2]: theta, result.q[3]: psi}
+    return _tidy_matrix(projected.subs(to_state), (theta, psi))
+
+
+@dataclass(frozen=True)
+class ConstraintStructure:
+    """Which of the five velocity constraints can be integrated, and where the vehicle can go.
+
+    A constraint ``a(q) . q' = 0`` is a one-form ``omega = a . dq`` set to zero. It is
+    holonomic (equivalent to ``h(q) = const`` for some ``h``) exactly when it is integrable,
+    and by Frobenius's theorem a single one-form is integrable if and only if
+    ``omega ^ d omega = 0``. For the set of five, the admissible velocities ``q' = N nu``
+    and their Lie brackets span the directions the vehicle can move in; their rank is
+    ``7 - (number of independent integrable combinations)``, and by Chow's theorem the
+    vehicle can reach every configuration on the level set of those combinations.
+
+    Attributes
+    ----------
+    coordinates : sympy.Matrix, shape (7, 1)
+        ``q`` as plain symbols.
+    one_forms : sympy.Matrix, shape (5, 7)
+        The rows of ``A(q)``: constraint ``i`` reads ``one_forms[i, :] . q' = 0``.
+    obstructions : tuple of tuple of sympy.Expr
+        For each constraint alone, the non-zero components ``(omega ^ d omega)_{ijk}``,
+        ``i < j < k``; empty if (and only if) that constraint is integrable alone.
+    holonomic_form : sympy.Matrix, shape (1, 7)
+        The right front wheel's rolling constraint minus the left one's.
+    holonomic_integral : sympy.Expr
+        ``h(q)`` with ``dh = holonomic_form . dq`` and ``h(0) = 0``.
+    field_names : tuple of str
+        Names of :attr:`fields`, as LaTeX.
+    fields : tuple of sympy.Matrix, shape (7, 1) each
+        The columns ``g_phi``, ``g_psi`` of ``N`` and five of their Lie brackets,
+        ``[f, g] = (dg/dq) f - (df/dq) g``.
+    determinants : tuple of sympy.Expr
+        The determinants of the first five fields with the sixth, then with the seventh,
+        the row of ``varphi_A2`` left out: where either is not zero the fields span six
+        directions. The first is proportional to ``cos psi``, the second to ``sin psi``.
+    """
+
+    coordinates: sp.Matrix
+    one_forms: sp.Matrix
+    obstructions: tuple[tuple[sp.Expr, ...], ...]
+    holonomic_form: sp.Matrix
+    holonomic_integral: sp.Expr
+    field_names: tuple[str, ...]
+    fields: tuple[sp.Matrix, ...]
+    determinants: tuple[sp.Expr, sp.Expr]
+
+    @property
+    def integrable(self) -> tuple[bool, ...]:
+        """Whether each constraint, alone, is integrable."""
+        return tuple(not components for components in self.obstructions)
+
+
+def _frobenius_obstruction(form: sp.Matrix, q: sp.Matrix) -> tuple[sp.Expr, ...]:
+    """Non-zero components of ``omega ^ d omega`` for ``omega = form . dq``."""
+    a = list(form)
+    components = []
+    for i, j, k in itertools.combinations(range(len(a)), 3):
+        value = (
+            a[i] * (a[k].diff(q[j]) - a[j].diff(q[k]))
+            + a[j] * (a[i].diff(q[k]) - a[k].diff(q[i]))
+            + a[k] * (a[j].diff(q[i]) - a[i].diff(q[j]))
+        )
+        value = sp.simplify(value)
+        if value != 0:
+            components.append(value)
+    return tuple(components)
+
+
+def _lie_bracket(f: sp.Matrix, g: sp.Matrix, q: sp.Matrix) -> sp.Matrix:
+    return (g.jacobian(q) * f - f.jacobian(q) * g).applyfunc(sp.simplify)
+
+
+@cache
+def constraint_structure() -> ConstraintStructure:
+    """Test the constraints for integrability: four are nonholonomic, one is holonomic.
+
+    Returns
+    -------
+    ConstraintStructure
+        Each constraint's Frobenius obstruction (each is non-zero: no constraint is
+        integrable alone), the combination of the two front wheels' rolling constraints,
+        ``2 d theta' + r_A (phi_A1' - phi_A2') = 0``, which is exact, with its integral, and
+        the admissible fields with their brackets, whose determinants show that they span
+        six of the seven directions everywhere.
+    """
+    result = derive()
+    q = sp.Matrix(sp.symbols("x y theta psi varphi varphi_A1 varphi_A2", real=True))
+    plain = dict(zip(result.q, q, strict=True))
+    forms = result.A.subs(plain).applyfunc(sp.trigsimp)
+    holonomic = forms[4, :] - forms[3, :]
+    if sp.simplify(holonomic.jacobian(q) - holonomic.jacobian(q).T) != sp.zeros(7, 7):
+        raise AssertionError("the front wheels' combination should be a closed form")
+    s = sp.Symbol("s")
+    integral = sp.integrate((holonomic.subs(dict(zip(q, s * q, strict=True))) * q)[0], (s, 0, 1))
+    g_phi, g_psi = result.S[:, 0].subs(plain), result.S[:, 1].subs(plain)
+    bracket = _lie_bracket(g_phi, g_psi, q)
+    sideways = _lie_bracket(g_phi, bracket, q)
+    steered = _lie_bracket(g_psi, bracket, q)
+    fields = (
+        g_phi,
+        g_psi,
+        bracket,
+        sideways,
+        steered,
+        _lie_bracket(bracket, sideways, q),
+        _lie_bracket(g_phi, sideways, q),
+    )
+    names = (
+        r"g_\varphi",
+        r"g_\psi",
+        r"[g_\varphi, g_\psi]",
+        r"[g_\varphi, [g_\varphi, g_\psi]]",
+        r"[g_\psi, [g_\varphi, g_\psi]]",
+        r"[[g_\varphi, g_\psi], [g_\varphi, [g_\varphi, g_\psi]]]",
+        r"[g_\varphi, [g_\varphi, [g_\varphi, g_\psi]]]",
+    )
+    columns = sp.Matrix.hstack(*fields)[:6, :]
+    determinants = tuple(
+        sp.factor(sp.trigsimp(columns[:, [0, 1, 2, 3, 4, last]].det())) for last in (5, 6)
+    )
+    return ConstraintStructure(
+        coordinates=q,
+        one_forms=forms,
+        obstructions=tuple(_frobenius_obstruction(forms[i, :], q) for i in range(5)),
+        holonomic_form=holonomic,
+        holonomic_integral=sp.expand(integral),
+        field_names=names,
+        fields=fields,
+        determinants=determinants,
+    )
+
+
+@cache
+def halved_yaw_energy() -> sp.Expr:
+    """The kinetic energy whose constrained equations are the report's printed ones.
+
+    The derived energy in the body velocities holds ``b theta'^2``; this one holds
+    ``b theta'^2 / 2`` instead (``b`` in the primitive parameters), everything else kept.
+    Along admissible motions it equals ``nu^T M_report nu / 2``
+    (:func:`on_admissible_motions`); over all body velocities it need not be positive.
+    """
+    result = derive()
+    yaw_rate = result.body_velocities[2]
+    return sp.expand(result.body_energy - result.lumped[b] * yaw_rate**2 / 2)
+
+
+def on_admissible_motions(energy: sp.Expr) -> sp.Expr:
+    """An energy in the body velocities along admissible motions, in the state and a, b.
+
+    Substitutes ``v_par = r_P phi' cos psi``, ``v_perp = 0`` and
+    ``theta' = -r_P phi' sin psi / L`` (the constraints), then trades ``Mv`` and ``Igz`` for
+    ``a`` and ``b`` as :func:`derive` does.
+    """
+    result = derive()
+    v_par, v_perp, yaw_rate, steer_rate, spin_rate = result.body_velocities
+    rp, L = P["rp"], P["L"]
+    admissible = {
+        v_par: rp * phi_dot * sp.cos(psi),
+        v_perp: 0,
+        yaw_rate: -rp * phi_dot * sp.sin(psi) / L,
+        steer_rate: psi_dot,
+        spin_rate: phi_dot,
+    }
+    qpsi = result.q[3]
+    energy = energy.subs(qpsi, psi).subs(admissible).subs(result.trade)
+    return sp.expand(_tidy(energy, (psi,)))
+
+
+def body_mass_matrix(energy: sp.Expr) -> sp.Matrix:
+    """The Hessian of a kinetic energy in the five body velocities, shape (5, 5).
+
+    ``T = u^T H u / 2`` for ``u = (v_par, v_perp, theta', psi', phi')``: the energy is
+    positive for every velocity if and only if ``H`` is positive definite.
+    """
+    return sp.hessian(energy, derive().body_velocities)

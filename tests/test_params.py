@@ -47,6 +47,32 @@ def test_disc_inertias_are_those_of_a_solid_cylinder():
     assert p.Ipy > p.Ipz and p.Iay > p.Iaz
 
 
+def test_the_report_puts_the_chassis_at_the_whole_vehicles_centre_of_mass():
+    # l is the centre of mass of chassis and wheels; the report's b and c use it for the
+    # chassis alone, so total mass times l differs from c (the first moment of mass).
+    p = VehicleParams()
+    assert p.lG == p.l
+    assert p.total_mass * p.l == pytest.approx(355.13, abs=1e-9)
+    assert p.c == pytest.approx(p.Mv * p.l + p.mp * p.L)
+    assert abs(p.c - p.total_mass * p.l) > 30
+
+
+def test_chassis_at_its_own_centre_makes_c_the_first_moment_of_the_whole_mass():
+    report, own = VehicleParams(), VehicleParams(chassis_position="own-centre")
+    assert own.lG == pytest.approx((own.Lv - own.f) / 2)
+    assert own.l == report.l  # the vehicle's centre of mass does not move
+    # c = sum of mass times distance: front wheels at 0, rear wheel at L, chassis at lG.
+    assert own.c == pytest.approx(own.total_mass * own.l, rel=1e-14)
+    # b grows by Mv (lG^2 - l^2) / 2, every other term unchanged.
+    assert own.b - report.b == pytest.approx(own.Mv * (own.lG**2 - report.l**2) / 2, rel=1e-12)
+    assert own.a == report.a
+
+
+def test_unknown_chassis_position_is_rejected():
+    with pytest.raises(ValueError, match="chassis_position"):
+        VehicleParams(chassis_position="middle")  # type: ignore[arg-type]
+
+
 def test_centre_of_mass_lies_between_front_axle_and_rear_wheel():
     p = VehicleParams()
     assert 0 < p.l < p.L
@@ -95,7 +121,7 @@ def test_unknown_inertia_convention_is_rejected():
 
 def test_every_parameter_and_derived_quantity_is_described():
     p = VehicleParams()
-    names = {f.name for f in dataclasses.fields(p)} - {"wheel_inertia"}
-    names |= {"l", "Iaz", "Ipz", "Iay", "Ipy", "Igz", "a", "b", "c"}
+    names = {f.name for f in dataclasses.fields(p)} - {"wheel_inertia", "chassis_position"}
+    names |= {"l", "lG", "Iaz", "Ipz", "Iay", "Ipy", "Igz", "a", "b", "c"}
     assert set(DESCRIPTIONS) == names
     assert all(getattr(p, name) > 0 for name in DESCRIPTIONS)

@@ -25,9 +25,11 @@ def test_null_space_satisfies_every_constraint(derivation):
     assert derivation.S.shape == (7, 2)
 
 
-def test_lumped_constants_equal_the_reports_definitions(derivation):
-    # The report's a, b, c (SPEC.md) against the coefficients read off the energy.
-    p = VehicleParams()
+@pytest.mark.parametrize("chassis_position", ["report", "own-centre"])
+def test_lumped_constants_equal_the_reports_definitions(derivation, chassis_position):
+    # The report's a, b, c (SPEC.md) against the coefficients read off the energy, with the
+    # chassis mass wherever VehicleParams puts it.
+    p = VehicleParams(chassis_position=chassis_position)
     values = {sym.P[name]: value for name, value in p.primitive_values().items()}
     for constant, expected in ((sym.a, p.a), (sym.b, p.b), (sym.c, p.c)):
         assert float(derivation.lumped[constant].subs(values)) == pytest.approx(expected, 1e-14)
@@ -58,7 +60,9 @@ def _kane_equations():
     """The same vehicle by Kane's method, built from frames, points and contact velocities."""
     q = me.dynamicsymbols("qx qy qth qpsi qphi qa1 qa2")
     u = me.dynamicsymbols("ux uy uth upsi uphi ua1 ua2")
-    Mv, ma, mp, L, d, l, ra, rp = (sym.P[k] for k in ("Mv", "ma", "mp", "L", "d", "l", "ra", "rp"))  # noqa: E741
+    Mv, ma, mp, L, d, lG, ra, rp = (
+        sym.P[k] for k in ("Mv", "ma", "mp", "L", "d", "lG", "ra", "rp")
+    )
     Iaz, Ipz, Iay, Ipy, Igz = (sym.P[k] for k in ("Iaz", "Ipz", "Iay", "Ipy", "Igz"))
     N = me.ReferenceFrame("N")
     chassis = N.orientnew("C", "Axis", (q[2], N.z))
@@ -74,7 +78,7 @@ def _kane_equations():
 
     origin = me.Point("O")
     origin.set_vel(N, u[0] * N.x + u[1] * N.y)
-    centre = origin.locatenew("G", -l * chassis.x)
+    centre = origin.locatenew("G", -lG * chassis.x)
     hub = origin.locatenew("P", -L * chassis.x)
     hub_left = origin.locatenew("F1", d * chassis.y)
     hub_right = origin.locatenew("F2", -d * chassis.y)
@@ -170,3 +174,78 @@ def test_report_equations_do_not_keep_the_physical_energy():
 def test_unknown_variant_is_rejected():
     with pytest.raises(ValueError, match="variant"):
         sym.equations("matlab")
+
+
+def test_the_projection_gives_the_mass_matrix_as_n_transpose_mq_n(derivation):
+    # N^T M_q N from the Hessian of T in the seven velocities, against the matrix that
+    # derive() reads off the projected equations' accelerations.
+    assert sym.projected_mass_matrix() == derivation.mass_matrix_primitive
+    # The constraint forces A^T mu drop out because A N = 0; the torques remain.
+    assert derivation.S.T * derivation.generalized_forces == sym.INPUT
+
+
+@pytest.mark.parametrize("variant", ["derived", "report"])
+def test_power_residual_vanishes_for_equations_from_one_energy(variant):
+    assert sym.equations(variant).power_residual() == 0
+
+
+def test_power_residual_catches_a_mass_matrix_and_coriolis_terms_that_do_not_match():
+    mixed = sym.EquationsOfMotion(
+        sym.derived_equations().mass_matrix, sym.report_equations().coriolis_vector
+    )
+    assert sp.simplify(mixed.power_residual()) != 0
+
+
+def test_no_constraint_is_integrable_alone_but_the_front_wheels_difference_is():
+    structure = sym.constraint_structure()
+    assert structure.integrable == (False,) * 5
+    theta, phi_a1, phi_a2 = (structure.coordinates[i] for i in (2, 5, 6))
+    d, ra = sym.P["d"], sym.P["ra"]
+    # The integral, differentiated, gives the form back; it is 2 d theta + r_A (phi_A1 - phi_A2).
+    h = structure.holonomic_integral
+    gradient = sp.Matrix([[h.diff(coordinate) for coordinate in structure.coordinates]])
+    assert gradient == structure.holonomic_form
+    assert sp.expand(h - (2 * d * theta + ra * (phi_a1 - phi_a2))) == 0
+
+
+def test_admissible_fields_span_six_directions_everywhere_and_respect_the_integral():
+    structure = sym.constraint_structure()
+    q = structure.coordinates
+    gradient = structure.holonomic_form
+    for field in structure.fields:
+        assert sp.simplify((gradient * field)[0]) == 0  # tangent to h = const
+    # The two determinants, one with cos psi and one with sin psi, never vanish together;
+    # checked numerically at random points, independently of their factored form.
+    rng = np.random.default_rng(3)
+    columns = sp.Matrix.hstack(*structure.fields)
+    for psi in (0.0, np.pi / 2, rng.uniform(-np.pi, np.pi)):
+        values = _numeric_primitives(rng) | dict(zip(q, rng.uniform(-2, 2, 7), strict=True))
+        values[q[3]] = psi
+        numeric = np.array(columns.subs(values).evalf(), dtype=float)
+        assert np.linalg.matrix_rank(numeric, tol=1e-9) == 6
+
+
+def test_the_halved_yaw_energy_gives_the_printed_equations_and_is_indefinite():
+    # Along admissible motions it is the printed equations' own energy ...
+    constrained = sym.on_admissible_motions(sym.halved_yaw_energy())
+    assert sp.simplify(constrained - sym.report_equations().kinetic_energy()) == 0
+    # ... while the derived energy gives the derived one ...
+    derived = sym.on_admissible_motions(sym.derive().body_energy)
+    assert sp.simplify(derived - sym.derived_equations().kinetic_energy()) == 0
+    # ... and over all body velocities, with the forklift's parameters, it is indefinite,
+    # while the derived energy is positive definite.
+    p = VehicleParams()
+    values = {sym.P[name]: value for name, value in p.primitive_values().items()}
+    for energy, positive in ((sym.derive().body_energy, True), (sym.halved_yaw_energy(), False)):
+        hessian = np.array(sym.body_mass_matrix(energy).subs(values).evalf(), dtype=float)
+        assert (np.linalg.eigvalsh(hessian).min() > 0) == positive
+    # The sideways-and-yaw block [[m, -c], [-c, b]] shows why: b < c^2 / m.
+    assert p.b < p.c**2 / p.total_mass
+
+
+def test_collected_form_is_equal_and_shorter():
+    eom = sym.derived_equations()
+    entry = eom.mass_matrix[0, 0]
+    tidy = sym.collected(entry, [sym.a, sym.b, sym.P["Ipy"]])
+    assert sp.simplify(tidy - entry) == 0
+    assert tidy.has(sp.sin(sym.psi) ** 2) and tidy.has(sp.cos(sym.psi) ** 2)
