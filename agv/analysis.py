@@ -19,10 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
 
 from agv import model
 from agv.params import VehicleParams
-from agv.scenario import InputProfile
+from agv.scenario import InputProfile, Scenario
 from agv.simulation import Run
 
 
@@ -203,14 +204,63 @@ def straight_line_motion(
     return params.rp * tau_phi * t**2 / (2 * inertia), phi_dot
 
 
+def chassis_yaw_rate(run: Run) -> NDArray[np.float64]:
+    """Yaw rate of the chassis, ``theta_dot = -rp phi_dot sin(psi) / L``, rad/s, on the grid."""
+    rates = model.continuous_dynamics(run.x, np.zeros(2), run.scenario.params, run.variant)
+    return rates[:, 2]
+
+
 def wheel_yaw_rate(run: Run) -> NDArray[np.float64]:
     """Yaw rate of the rear wheel in the fixed frame, ``theta_dot + psi_dot``, rad/s.
 
     The steering equation of motion is ``tau_psi = Ipz d/dt (theta_dot + psi_dot)``, so
     this rate is ``input_impulse(...)[..., 1] / Ipz`` for a run that starts at rest.
     """
-    theta_dot = model.continuous_dynamics(run.x, np.zeros(2), run.scenario.params, run.variant)
-    return theta_dot[:, 2] + run.x[:, 4]
+    return chassis_yaw_rate(run) + run.x[:, 4]
+
+
+@dataclass(frozen=True)
+class EnergyBalance:
+    """The kinetic energy a run gained and the work its torques did, on the grid.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (k,)
+        Times, s.
+    gained : numpy.ndarray, shape (k,)
+        ``T(t) - T(0)``, the physical kinetic energy of the derived model, J.
+    work : numpy.ndarray, shape (k,)
+        Work done by the two torques since ``t = 0``, J (integrated with the truth).
+    """
+
+    t: NDArray[np.float64]
+    gained: NDArray[np.float64]
+    work: NDArray[np.float64]
+
+    @property
+    def mismatch(self) -> NDArray[np.float64]:
+        """``|T(t) - T(0) - W(t)|``, J."""
+        return np.abs(self.gained - self.work)
+
+    @property
+    def largest_relative(self) -> float:
+        """The largest mismatch over the run divided by the largest energy gained."""
+        return float(self.mismatch.max() / np.abs(self.gained).max())
+
+    @property
+    def final_relative(self) -> float:
+        """The mismatch at the end divided by the energy gained at the end."""
+        return float(self.mismatch[-1] / abs(self.gained[-1]))
+
+
+def energy_balance(run: Run) -> EnergyBalance:
+    """Kinetic energy gained against the work of the torques, for a run from rest.
+
+    The energy is always the physical one (:func:`agv.model.kinetic_energy`), whichever
+    equations made the run, so that the report's printed equations are judged by it.
+    """
+    energy = model.kinetic_energy(run.x, run.scenario.params)
+    return EnergyBalance(t=run.t, gained=energy - energy[0], work=run.work)
 
 
 def input_impulse(inputs: InputProfile, t: ArrayLike) -> NDArray[np.float64]:
@@ -235,3 +285,147 @@ def input_impulse(inputs: InputProfile, t: ArrayLike) -> NDArray[np.float64]:
     ends = np.append(starts[1:], np.inf)
     overlap = np.clip(np.minimum(t[..., None], ends) - starts, 0.0, None)
     return overlap @ inputs.values
+
+
+# --- The filter's model: one step of f_d against the truth ---
+
+
+@dataclass(frozen=True)
+class LocalErrors:
+    """Local errors of a discrete step on a run: each step started from the true state.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (N,)
+        Start of each step, s.
+    method : {"euler", "rk4"}
+        The discrete step.
+    held : numpy.ndarray, shape (N, 6)
+        ``f_d(x_k, u_k + w_k) - x_{k+1}`` with the nominal input sampled at the step's start
+        (:attr:`agv.simulation.Run.u_nominal`) and the step's noise, as the filters hold
+        them: discretisation error, and on the steps a profile edge cuts, the error of the
+        held input as well.
+    pieces : numpy.ndarray, shape (N, 6)
+        The same with the step split at the profile's edges and each piece taken with the
+        torques the truth felt on it: discretisation error alone.
+    cut : numpy.ndarray of bool, shape (N,)
+        The steps a profile edge cuts.
+    """
+
+    t: NDArray[np.float64]
+    method: str
+    held: NDArray[np.float64]
+    pieces: NDArray[np.float64]
+    cut: NDArray[np.bool_]
+
+
+def local_errors(run: Run, method: model.Method) -> LocalErrors:
+    """Start every step of ``run`` from the true state and compare with the truth a step on.
+
+    Parameters
+    ----------
+    run : Run
+        Its true states on the grid, inputs and noise.
+    method : {"euler", "rk4"}
+        The discrete step :func:`agv.model.discrete_step` to measure.
+
+    Returns
+    -------
+    LocalErrors
+    """
+    scenario, grid = run.scenario, run.t
+    params, variant = scenario.params, run.variant
+    start, end = run.x[:-1], run.x[1:]
+    held = model.discrete_step(
+        start, run.u_nominal, run.input_noise, scenario.dt, params, method, variant
+    )
+    cuts, inputs = run.applied_pieces()
+    step = np.searchsorted(grid, cuts[:-1], side="right") - 1
+    pieces = start.copy()
+    # The pieces are in time order, so those of one step are applied one after the other.
+    for k, torque, length in zip(step, inputs, np.diff(cuts), strict=True):
+        pieces[k] = model.discrete_step(
+            pieces[k], torque, np.zeros(2), length, params, method, variant
+        )
+    return LocalErrors(
+        t=grid[:-1],
+        method=method,
+        held=held - end,
+        pieces=pieces - end,
+        cut=np.bincount(step, minlength=grid.size - 1) > 1,
+    )
+
+
+def noise_spread(run: Run, method: model.Method = "rk4") -> NDArray[np.float64]:
+    """Standard deviations of the state a step on due to the input noise, shape (N, 6).
+
+    ``sqrt(diag(D_k Q D_k^T))`` with ``D_k = d f_d / d w`` of the step ``method`` at the
+    true state, the held nominal input and the step's noise: the first-order spread that
+    one step of noise ``w_k ~ N(0, Q)``, held over the step, gives the state.
+    """
+    scenario = run.scenario
+    _, D = model.step_jacobians(
+        run.x[:-1],
+        run.u_nominal,
+        run.input_noise,
+        scenario.dt,
+        scenario.params,
+        method,
+        run.variant,
+    )
+    covariance = D @ scenario.input_noise_cov @ np.swapaxes(D, -1, -2)
+    return np.sqrt(np.diagonal(covariance, axis1=-2, axis2=-1))
+
+
+def one_step_cloud(
+    scenario: Scenario,
+    x: ArrayLike,
+    u: ArrayLike,
+    samples: int,
+    seed: int,
+    *,
+    variant: model.Variant = "derived",
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Where one step of held input noise takes the vehicle, drawn and integrated exactly.
+
+    Draws ``samples`` noises ``w ~ N(0, Q)`` and integrates the equations of motion over
+    one step ``dt`` from ``x`` with the torques ``u + w`` held, all draws at once in one
+    :func:`scipy.integrate.solve_ivp` call (DOP853, tolerances 1e-11).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Gives ``Q``, ``dt`` and the vehicle.
+    x : array_like, shape (6,)
+        The state at the step's start.
+    u : array_like, shape (2,)
+        The nominal torques over the step, N m.
+    samples : int
+        How many draws.
+    seed : int
+        Seed of :func:`numpy.random.default_rng`.
+    variant : {"derived", "report"}
+        Equations of motion.
+
+    Returns
+    -------
+    w : numpy.ndarray, shape (samples, 2)
+        The noises drawn.
+    x_next : numpy.ndarray, shape (samples, 6)
+        The states a step on.
+    """
+    rng = np.random.default_rng(seed)
+    w = rng.multivariate_normal(np.zeros(2), scenario.input_noise_cov, size=samples)
+    torques = np.asarray(u, dtype=float) + w
+    start = np.broadcast_to(np.asarray(x, dtype=float), (samples, 6))
+
+    def rhs(_t: float, flat: NDArray[np.float64]) -> NDArray[np.float64]:
+        states = flat.reshape(samples, 6)
+        return model.continuous_dynamics(states, torques, scenario.params, variant).ravel()
+
+    solution = solve_ivp(
+        rhs, (0.0, scenario.dt), start.ravel(), method="DOP853", rtol=1e-11, atol=1e-11
+    )
+    if not solution.success:
+        raise RuntimeError(f"integration failed: {solution.message}")
+    return w, solution.y[:, -1].reshape(samples, 6)

@@ -13,6 +13,7 @@ __all__ = [
     "INPUT_LABELS",
     "SENSOR_LABELS",
     "STATE_LABELS",
+    "VARIANT_LABELS",
     "glue_figure",
     "new_figure",
     "use_book_style",
@@ -48,14 +49,20 @@ SENSOR_LABELS = {
     "phi_dot": r"$\dot\varphi$ [rad/s]",
     "psi": r"$\psi$ [rad]",
     "x": r"$x$ [m]",
-    "d_a": r"$d_a$ [m]",
+    "d_a": r"$\rho$ [m]",
 }
+#: Legend labels of the two sets of equations of motion.
+VARIANT_LABELS = {"derived": "derived equations", "report": "report's printed equations"}
+#: Resolution of the figures, dots per inch: a figure at the book's width is 1400 pixels
+#: wide, about twice the width it is shown at, so that it stays sharp on high-density
+#: screens.
+DPI = 200
 
 _STYLE = {
     "figure.figsize": (BOOK_WIDTH, 3.6),
-    "figure.dpi": 110,
+    "figure.dpi": DPI,
     "figure.constrained_layout.use": True,
-    "savefig.dpi": 110,
+    "savefig.dpi": DPI,
     "font.size": 10,
     "axes.titlesize": 10,
     "axes.labelsize": 10,

@@ -8,25 +8,46 @@ from typing import TYPE_CHECKING
 import matplotlib as mpl
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 from numpy.typing import ArrayLike
 
 from agv.params import VehicleParams
-from agv.plotting.style import COLORS, INPUT_LABELS, STATE_LABELS
+from agv.plotting.style import (
+    COLORS,
+    INPUT_LABELS,
+    SENSOR_LABELS,
+    STATE_LABELS,
+    VARIANT_LABELS,
+    new_figure,
+)
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from agv.analysis import EnergyBalance, LocalErrors
     from agv.experiments import SteeringSweep
+    from agv.simulation import Run
 
 __all__ = [
+    "case_inputs_figure",
+    "case_path_figure",
     "draw_vehicle",
     "draw_vehicle_diagram",
+    "energy_balance_figure",
+    "local_errors_figure",
     "mark_instants",
+    "mechanism_figure",
     "plot_inputs",
     "plot_path",
     "plot_samples",
     "plot_states",
     "plot_steering_sweep",
     "plot_validation_path",
+    "reversal_figure",
+    "sensors_figure",
+    "sweep_figure",
+    "variant_states_figure",
     "vehicle_outline",
 ]
 
@@ -104,21 +125,29 @@ def draw_vehicle(
 
 
 def draw_vehicle_diagram(ax: Axes, params: VehicleParams, state: ArrayLike) -> Axes:
-    """The vehicle at one pose with its coordinates and dimensions marked.
+    """The vehicle at one pose with its points, coordinates and dimensions marked.
 
-    Marks the front axle midpoint ``(x, y)``, the heading ``theta``, the steering angle
-    ``psi`` of the rear wheel, the centre of mass ``G`` a distance ``l`` behind the front
-    axle, the wheelbase ``L`` and the half track ``d``.
+    Marks the points O (the front axle midpoint, at ``(x, y)``), G (the chassis's centre
+    of mass, ``l_G`` behind O), P (the rear wheel's hub, a wheelbase ``L`` behind O) and
+    F1, F2 (the left and right front hubs, ``d`` to each side), upright as points are;
+    the heading ``theta``; the steering angle ``psi`` of the rear wheel. The dimensions
+    ``L`` and ``l_G`` run on the vehicle's right, with extension lines from their points.
     """
     state = np.asarray(state, dtype=float)
     x, y, theta, psi = state[:4]
     along = np.array([np.cos(theta), np.sin(theta)])
     left = np.array([-np.sin(theta), np.cos(theta)])
     origin = np.array([x, y])
-    hub = origin - params.L * along
-    centre = origin - params.l * along
+    points = {
+        "O": origin,
+        "G": origin - params.lG * along,
+        "P": origin - params.L * along,
+        "F_1": origin + params.d * left,
+        "F_2": origin - params.d * left,
+    }
     draw_vehicle(ax, params, state, heading_length=0.0)
     muted = COLORS["vehicle"]
+    hub = points["P"]
     # Body axis through the rear hub and ahead of the front axle, with the heading arrow.
     axis = np.stack([hub - 0.3 * along, origin + 1.2 * along])
     ax.plot(axis[:, 0], axis[:, 1], color=muted, ls=":", lw=0.8)
@@ -137,26 +166,39 @@ def draw_vehicle_diagram(ax: Axes, params: VehicleParams, state: ArrayLike) -> A
     ax.plot(hub[0] + 0.5 * np.cos(arc), hub[1] + 0.5 * np.sin(arc), color=COLORS["report"])
     label = hub + 0.8 * np.array([np.cos(theta + psi / 2), np.sin(theta + psi / 2)])
     ax.text(*label, r"$\psi$", color=COLORS["report"], ha="center", va="center")
-    # Points and dimensions; dimension lines run outside the chassis, on its right.
-    for point, name, place in ((origin, r"$(x, y)$", -0.2 * left), (centre, r"$G$", -0.15 * left)):
-        ax.plot(*point, "o", color=COLORS["truth"], ms=4)
-        ax.text(*(point + place), name, color=COLORS["truth"], ha="center", va="center")
-    ax.plot(*hub, "o", color=COLORS["report"], ms=4)
+    # The points, upright, each labelled beside it.
+    places = {"O": 0.2 * along + 0.12 * left, "G": 0.14 * along - 0.1 * left, "P": -0.18 * left,
+              "F_1": 0.15 * along, "F_2": 0.15 * along}  # fmt: skip
+    for name, point in points.items():
+        ax.plot(*point, "o", color=COLORS["report"] if name == "P" else COLORS["truth"], ms=4)
+        ax.text(*(point + places[name]), rf"$\mathrm{{{name}}}$", color=COLORS["truth"],
+                ha="center", va="center")  # fmt: skip
+    ax.text(*(origin + 0.3 * along - 0.22 * left), r"$(x, y)$", color=COLORS["truth"],
+            ha="center", va="center", fontsize=8)  # fmt: skip
+    # Dimensions: L and l_G on the right, with extension lines; d across the front axle.
     for start, end, name, shift in (
-        (origin, hub, r"$L$", -(params.d + 0.4)),
-        (origin, centre, r"$l$", -(params.d + 0.2)),
-        (origin, origin + params.d * left, r"$d$", 0.0),
+        (origin, hub, r"$L$", -(params.d + 0.45)),
+        (origin, points["G"], r"$l_G$", -(params.d + 0.2)),
     ):
+        for point in (start, end):
+            extension = np.stack([point - 0.08 * left, point + (shift - 0.06) * left])
+            ax.plot(extension[:, 0], extension[:, 1], color=muted, lw=0.5)
         a, b = start + shift * left, end + shift * left
-        ax.annotate("", xy=b, xytext=a, arrowprops={"arrowstyle": "<->", "color": muted, "lw": 0.8})
-        place = (a + b) / 2 + (0.12 * along if shift == 0 else -0.1 * left)
-        ax.text(*place, name, color=muted, ha="center", va="center")
-        ax.update_datalim([a, b, place])
+        _dimension(ax, a, b, name, (a + b) / 2 - 0.12 * left)
+    _dimension(ax, origin, points["F_1"], r"$d$", origin + 0.5 * params.d * left - 0.15 * along)
     ax.autoscale_view()
     ax.set_xlabel(r"$x$ [m]")
     ax.set_ylabel(r"$y$ [m]")
     ax.set_aspect("equal", adjustable="datalim")
     return ax
+
+
+def _dimension(ax: Axes, a: np.ndarray, b: np.ndarray, name: str, place: np.ndarray) -> None:
+    """A dimension arrow from ``a`` to ``b`` with its name at ``place``."""
+    muted = COLORS["vehicle"]
+    ax.annotate("", xy=b, xytext=a, arrowprops={"arrowstyle": "<->", "color": muted, "lw": 0.8})
+    ax.text(*place, name, color=muted, ha="center", va="center")
+    ax.update_datalim([a, b, place])
 
 
 def plot_path(
@@ -335,7 +377,7 @@ def mark_instants(
     params: VehicleParams,
     color: str = COLORS["vehicle"],
     heading_length: float = 0.6,
-    label_offset: tuple[float, float] = (5.0, 5.0),
+    label_side: int | None = None,
     travel_color: str | None = None,
 ) -> Axes:
     """The vehicle outline, its heading and the time, at some instants along a path.
@@ -358,8 +400,10 @@ def mark_instants(
     heading_length : float
         Length of the heading arrow, m: a few percent of the plotted extent keeps it
         visible when the vehicle itself is small on the plot.
-    label_offset : tuple of float
-        Offset of each time label from the front axle midpoint, points.
+    label_side : {1, -1}, optional
+        Each time label is put outside the chassis, beside the middle of its left side
+        (1) or its right side (-1), a few points further out, so that it never sits on
+        the outline. By default, the side farther from the path.
     travel_color : str, optional
         If given, a second arrow in this colour shows the direction of travel: along the
         heading or against it, by the sign of the speed ``rp phi_dot cos(psi)``.
@@ -376,15 +420,39 @@ def mark_instants(
                    y + direction * heading_length * np.sin(theta))  # fmt: skip
             arrow = {"arrowstyle": "-|>", "color": travel_color, "lw": 1.2}
             ax.annotate("", xy=tip, xytext=(x, y), arrowprops=arrow)
-        ax.annotate(
-            f"{t[index]:g} s",
-            xy=states[index, :2],
-            xytext=label_offset,
-            textcoords="offset points",
-            fontsize=8,
-            color=color,
-        )
+        sides = (1, -1) if label_side is None else (label_side,)
+        anchors = {side: _side_anchor(params, states[index], side) for side in sides}
+        side = max(sides, key=lambda s: np.min(np.linalg.norm(states[:, :2] - anchors[s], axis=1)))
+        _label_beside(ax, states[index], anchors[side], f"{t[index]:g} s", side, color)
     return ax
+
+
+def _side_anchor(params: VehicleParams, state: ArrayLike, side: int) -> np.ndarray:
+    """The middle of the chassis outline's left (1) or right (-1) side, m."""
+    x, y, theta = np.asarray(state, dtype=float)[:3]
+    along = np.array([np.cos(theta), np.sin(theta)])
+    outward = side * np.array([-np.sin(theta), np.cos(theta)])
+    return np.array([x, y]) + (params.f - params.Lv / 2) * along + params.d * outward
+
+
+def _label_beside(
+    ax: Axes, state: ArrayLike, anchor: np.ndarray, text: str, side: int, color: str
+) -> None:
+    """Write ``text`` a few points outside ``anchor``, away from the chassis."""
+    theta = float(np.asarray(state, dtype=float)[2])
+    outward = side * np.array([-np.sin(theta), np.cos(theta)])
+    ha = "left" if outward[0] > 0.4 else "right" if outward[0] < -0.4 else "center"
+    va = "bottom" if outward[1] > 0.4 else "top" if outward[1] < -0.4 else "center"
+    ax.annotate(
+        text,
+        xy=anchor,
+        xytext=4 * outward,
+        textcoords="offset points",
+        ha=ha,
+        va=va,
+        fontsize=8,
+        color=color,
+    )
 
 
 def plot_validation_path(
@@ -425,7 +493,6 @@ def plot_validation_path(
         Times at which the vehicle is drawn in the enlarged region, s, with an arrow for
         the direction of travel beside the heading arrow.
     """
-    labels = {"derived": "derived equations", "report": "report's printed equations"}
     styles = {"derived": "-", "report": "--"}
     targets = [ax] if zoom_ax is None else [ax, zoom_ax]
     for target in targets:
@@ -433,7 +500,7 @@ def plot_validation_path(
             plot_path(
                 target,
                 states,
-                label=labels[variant],
+                label=VARIANT_LABELS[variant],
                 color=COLORS[variant],
                 linestyle=styles[variant],
             )
@@ -452,3 +519,314 @@ def plot_validation_path(
         zoom_ax.set_aspect("equal", adjustable="box")
         ax.indicate_inset((x0, y0, x1 - x0, y1 - y0), edgecolor="0.5")
     return ax
+
+
+# --- Whole figures, one call each from a chapter ---
+
+
+def energy_balance_figure(
+    balances: Mapping[str, EnergyBalance], *, marker_every: float = 1.0
+) -> Figure:
+    """Kinetic energy gained against the work of the torques, and their mismatch.
+
+    Top: the energy gained (line) and the work (open markers, every ``marker_every``
+    seconds, so that both show where they coincide), one colour per set of equations.
+    Bottom: ``|T(t) - T(0) - E_tau(t)| / max T`` on a log scale.
+
+    Parameters
+    ----------
+    balances : mapping
+        :class:`agv.analysis.EnergyBalance` by variant, ``"derived"`` and/or ``"report"``.
+    marker_every : float
+        Spacing of the work's markers, s.
+    """
+    fig, axes = new_figure(2, 1, height=5.0, sharex=True)
+    top, bottom = axes[:, 0]
+    for variant, balance in balances.items():
+        color, name = COLORS[variant], VARIANT_LABELS[variant]
+        step = max(1, round(marker_every / (balance.t[1] - balance.t[0])))
+        top.plot(balance.t, balance.gained / 1e3, color=color, label=f"energy gained, {name}")
+        top.plot(balance.t[::step], balance.work[::step] / 1e3, ls="none", marker="o", ms=3.5,
+                 mfc="none", color=color, label=f"work of the torques, {name}")  # fmt: skip
+        relative = balance.mismatch / np.abs(balance.gained).max()
+        bottom.semilogy(balance.t[1:], np.maximum(relative[1:], 1e-17), color=color, label=name)
+    top.set_ylabel("energy [kJ]")
+    top.legend(loc="upper left", fontsize=8)
+    bottom.set_ylabel(r"$|\Delta T - E_\tau| / \max T$ [-]")
+    bottom.set_xlabel("time [s]")
+    bottom.legend(loc="center right", fontsize=8)
+    return fig
+
+
+def variant_states_figure(
+    t: ArrayLike, paths: Mapping[str, ArrayLike], *, marker: float | None = None
+) -> Figure:
+    """The six states of one case under each set of equations, a time marked if given.
+
+    Parameters
+    ----------
+    t : array_like, shape (k,)
+        Times, s.
+    paths : mapping
+        States (k, 6) by variant: the derived ones solid, the report's dashed.
+    marker : float, optional
+        A time to mark with a dotted line on every panel (a reversal), s.
+    """
+    fig, axes = new_figure(3, 2, height=5.6, sharex=True)
+    for variant, states in paths.items():
+        plot_states(axes, t, states, label=VARIANT_LABELS[variant], color=COLORS[variant],
+                    linestyle="-" if variant == "derived" else "--")  # fmt: skip
+    if marker is not None:
+        for ax in axes.ravel():
+            ax.axvline(marker, color=COLORS["vehicle"], ls=":", lw=1.0)
+    axes[0, 0].legend(loc="best", fontsize=8)
+    return fig
+
+
+def mechanism_figure(cases: Mapping[str, Run], *, reversal: float) -> Figure:
+    """Signed speed, steering angle and yaw rates of some cases, against time.
+
+    Top: the signed speed ``rp phi_dot cos(psi)``; middle: ``psi``, with ``pi/2`` and ``pi``
+    marked; bottom: each case's chassis yaw rate ``theta_dot`` (solid) and the rear wheel's
+    yaw rate in space ``omega = theta_dot + psi_dot`` of the first case (dashed). A dotted
+    line marks ``reversal`` on every panel.
+
+    Parameters
+    ----------
+    cases : mapping
+        Runs by legend label (at most two: blue, then orange).
+    reversal : float
+        The time to mark, s.
+    """
+    from agv.analysis import chassis_yaw_rate, wheel_yaw_rate
+
+    if not 1 <= len(cases) <= 2:
+        raise ValueError(f"cases must hold one or two runs, got {len(cases)}")
+    colors = (COLORS["derived"], COLORS["nominal"])[: len(cases)]
+    fig, axes = new_figure(3, 1, height=6.4, sharex=True)
+    speed_ax, steer_ax, rate_ax = axes[:, 0]
+    for (label, run), color in zip(cases.items(), colors, strict=True):
+        speed_ax.plot(run.t, run.speed, color=color, label=label)
+        steer_ax.plot(run.t, run.x[:, 3], color=color, label=label)
+        rate_ax.plot(run.t, chassis_yaw_rate(run), color=color, label=rf"$\dot\theta$, {label}")
+    first = next(iter(cases.values()))
+    rate_ax.plot(first.t, wheel_yaw_rate(first), color=COLORS["truth"], ls="--",
+                 label=r"$\omega = \dot\theta + \dot\psi$")  # fmt: skip
+    for ax in axes[:, 0]:
+        ax.axvline(reversal, color=COLORS["vehicle"], ls=":", lw=1.0)
+    speed_ax.axhline(0.0, color=COLORS["vehicle"], lw=0.8)
+    for level in (np.pi / 2, np.pi):
+        steer_ax.axhline(level, color=COLORS["vehicle"], ls="--", lw=0.8)
+    steer_ax.set_yticks([0, np.pi / 2, np.pi], ["0", r"$\pi/2$", r"$\pi$"])
+    speed_ax.set_ylabel(r"signed speed $v_\parallel$ [m/s]")
+    steer_ax.set_ylabel(r"$\psi$ [rad]")
+    rate_ax.set_ylabel("yaw rate [rad/s]")
+    rate_ax.set_xlabel("time [s]")
+    speed_ax.legend(loc="lower left", fontsize=8)
+    rate_ax.legend(loc="upper right", fontsize=8)
+    return fig
+
+
+def case_inputs_figure(run: Run, *, window: float = 0.15) -> Figure:
+    """The torques of a run: nominal, applied (the truth's) and held on the filter grid.
+
+    Top: the drive and steering torques over the whole run. Bottom: the steering torque
+    near the profile's first two edges after ``t = 0``, ``window`` seconds either side,
+    with the filter grid as faint vertical lines.
+
+    Raises
+    ------
+    ValueError
+        If the nominal profile has fewer than two edges after ``t = 0``.
+    """
+    scenario = run.scenario
+    edges = scenario.inputs.edges(scenario.duration)[1:3]
+    if edges.size < 2:
+        raise ValueError("the nominal profile needs two edges after t = 0 to zoom on")
+    nominal_edges = np.append(scenario.inputs.breakpoints, scenario.duration)
+    felt_edges, felt = run.applied_pieces()
+    fig, axes = new_figure(2, 2, height=5.2)
+    panels = ((axes[0], (0, 1)), (axes[1], (1, 1)))
+    for pair, components in panels:
+        plot_inputs(pair, felt_edges, felt, components=components, label="applied (truth)",
+                    color=COLORS["truth"], linewidth=0.8)  # fmt: skip
+        plot_inputs(pair, nominal_edges, scenario.inputs.values, components=components,
+                    label="nominal", linewidth=1.8)  # fmt: skip
+        plot_inputs(pair, run.t, run.u_nominal, components=components,
+                    label="nominal, held on the grid", color=COLORS["derived"],
+                    linestyle="--")  # fmt: skip
+    for ax in axes[0]:
+        ax.set_xlim(0.0, scenario.duration)
+    axes[0, 0].set_title("drive torque")
+    axes[0, 1].set_title("steering torque")
+    for ax, edge in zip(axes[1], edges, strict=True):
+        ax.set_xlim(edge - window, edge + window)
+        ax.set_xticks(run.t[(run.t >= edge - window) & (run.t <= edge + window)], minor=True)
+        ax.grid(True, which="minor", axis="x", alpha=0.15)
+        ax.set_title(f"steering torque near {edge:g} s")
+    axes[1, 1].legend(loc="upper right", fontsize=8)
+    return fig
+
+
+def case_path_figure(
+    runs: Mapping[str, Run],
+    *,
+    target: tuple[float, float],
+    early: float,
+    instants: tuple[Sequence[float], Sequence[float]],
+) -> Figure:
+    """The case's path under each set of equations: the whole run, and its first seconds.
+
+    Parameters
+    ----------
+    runs : mapping
+        Runs by variant, with ``"derived"`` (drawn with the vehicle at the instants).
+    target : (float, float)
+        A point to mark, the report's end point, m.
+    early : float
+        The right panel shows the paths up to this time, s.
+    instants : (sequence, sequence)
+        Times at which the vehicle is drawn on the left and on the right panel, s.
+    """
+    derived = runs["derived"]
+    fig, axes = new_figure(1, 2, height=4.6)
+    for ax, shown, times in zip(axes[0], (None, derived.t <= early), instants, strict=True):
+        window = slice(None) if shown is None else shown
+        for variant, run in runs.items():
+            plot_path(ax, run.x[window], label=VARIANT_LABELS[variant], color=COLORS[variant],
+                      linestyle="-" if variant == "derived" else "--")  # fmt: skip
+        mark_instants(ax, derived.t, derived.x, times, params=derived.scenario.params,
+                      color=COLORS["truth"])  # fmt: skip
+        ax.plot(0, 0, "s", color=COLORS["truth"], ms=6, label="start")
+    whole, first = axes[0]
+    whole.plot(*derived.x[-1, :2], "o", color=COLORS["truth"], ms=6, label="end")
+    whole.plot(*target, "*", color=COLORS["target"], ms=13, label="the report's end point")
+    whole.set_title("the whole run")
+    first.set_title(f"the first {early:g} s")
+    fig.legend(*whole.get_legend_handles_labels(), loc="outside lower center", ncols=3,
+               fontsize=8)  # fmt: skip
+    return fig
+
+
+def sensors_figure(run: Run, *, zoom: tuple[float, float]) -> Figure:
+    """Each sensor's samples against its noise-free reading: the whole run, and a zoom.
+
+    One row per sensor of the run's scenario: left the whole run, right the interval
+    ``zoom`` (s), each with the noisy samples as dots and the exact readings at the same
+    times (:attr:`agv.simulation.Run.true_measurements`) as a line.
+    """
+    sensors = run.scenario.sensors
+    fig, axes = new_figure(len(sensors), 2, height=2.1 * len(sensors), sharex="col")
+    for row, sensor in zip(axes, sensors, strict=True):
+        times, values = run.measurements.of(sensor.name)
+        _, exact = run.true_measurements.of(sensor.name)
+        inside = (times >= zoom[0]) & (times <= zoom[1])
+        for ax, shown, size in ((row[0], slice(None), 1.5), (row[1], inside, 3.5)):
+            plot_samples(ax, times[shown], values[shown], label="samples", size=size)
+            ax.plot(times[shown], exact[shown], color=COLORS["truth"], lw=0.9, label="truth")
+            ax.set_ylabel(SENSOR_LABELS[sensor.name])
+            ax.set_xlabel("")
+        span = np.concatenate([values[inside], exact[inside]])
+        margin = 0.1 * np.ptp(span)
+        row[1].set_ylim(span.min() - margin, span.max() + margin)
+        row[1].set_xlim(zoom)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    axes[0, 0].set_title("whole run")
+    axes[0, 1].set_title(f"zoom, {zoom[0]:g} to {zoom[1]:g} s")
+    axes[0, 1].legend(loc="lower right", fontsize=8)
+    return fig
+
+
+def reversal_figure(run: Run, *, reversal: float) -> Figure:
+    """The signed speed and the steering angle of a run, with a reversal marked."""
+    fig, axes = new_figure(1, 2, height=3.2, sharex=True)
+    speed_ax, steer_ax = axes[0]
+    speed_ax.plot(run.t, run.speed, color=COLORS["truth"], label=r"$v_\parallel$")
+    speed_ax.axhline(0, color=COLORS["vehicle"], lw=0.8)
+    speed_ax.set_ylabel(r"signed speed $v_\parallel$ [m/s]")
+    steer_ax.plot(run.t, run.x[:, 3], color=COLORS["truth"], label=r"$\psi$")
+    steer_ax.axhline(np.pi / 2, color=COLORS["report"], lw=0.9, ls="--", label=r"$\pi/2$")
+    steer_ax.set_ylabel(STATE_LABELS[3])
+    for ax in axes[0]:
+        ax.axvline(reversal, color=COLORS["vehicle"], lw=0.8, ls=":", label="reversal")
+        ax.set_xlabel("time [s]")
+        ax.legend(loc="lower right", fontsize=8)
+    return fig
+
+
+def sweep_figure(
+    sweep: SteeringSweep, *, noisy_ends: ArrayLike, held_end: ArrayLike, held_shift: float
+) -> Figure:
+    """The steering sweep with, for comparison, input noise and the grid-held input.
+
+    Left: :func:`plot_steering_sweep`'s paths and end points, with the end points of runs
+    with input noise (crosses) and of the grid-held input (diamond). Right: the end points'
+    distances, with the noise's mean distance (dashed) and the held input's (dotted).
+
+    Parameters
+    ----------
+    sweep : SteeringSweep
+        The runs without noise.
+    noisy_ends : array_like, shape (n, 2)
+        End points with the scenario's input noise, m.
+    held_end : array_like, shape (2,)
+        End point with the nominal input held on the grid, m.
+    held_shift : float
+        Its distance from the sweep's reference end point, m.
+    """
+    noisy_ends = np.asarray(noisy_ends, dtype=float)
+    fig, axes = new_figure(1, 2, height=4.0)
+    plot_steering_sweep(axes[0], sweep)
+    plane, distance_ax = axes[0]
+    plane.plot(*noisy_ends.T, "x", color=COLORS["measurement"], ms=5,
+               label=f"with input noise, {len(noisy_ends)} seeds")  # fmt: skip
+    plane.plot(*held_end, "D", color=COLORS["derived"], ms=5, label="input held on the grid")
+    plane.legend(loc="upper right", fontsize=8)
+    noise_shift = np.linalg.norm(noisy_ends - sweep.reference, axis=1).mean()
+    distance_ax.axhline(noise_shift, color=COLORS["measurement"], ls="--", lw=1.0,
+                        label="input noise (mean)")  # fmt: skip
+    distance_ax.axhline(held_shift, color=COLORS["derived"], ls=":", lw=1.2,
+                        label="input held on the grid")  # fmt: skip
+    distance_ax.legend(loc="upper center", fontsize=8)
+    return fig
+
+
+def local_errors_figure(errors: Sequence[LocalErrors], spread: ArrayLike) -> Figure:
+    """Local errors of discrete steps, per state, beside the spread of one step of noise.
+
+    One panel per state, log scale: for each :class:`agv.analysis.LocalErrors` the
+    discretisation error ``|pieces|`` of every step (a line per method), and, on the steps
+    a profile edge cuts, the error of holding the nominal input (``|held|``, of the last
+    entry, as markers); the grey line is the noise's spread ``spread``.
+
+    Parameters
+    ----------
+    errors : sequence of LocalErrors
+        One per method, all on the same run.
+    spread : array_like, shape (N, 6)
+        ``sqrt(diag(D Q D^T))`` per step (:func:`agv.analysis.noise_spread`).
+    """
+    spread = np.asarray(spread, dtype=float)
+    colors = {"euler": COLORS["report"], "rk4": COLORS["derived"]}
+    names = {"euler": "Euler", "rk4": "RK4"}
+    fig, axes = new_figure(3, 2, height=6.4, sharex=True)
+    floor = 1e-16
+    for index, ax in enumerate(axes.ravel()):
+        t = errors[0].t
+        ax.semilogy(t, np.maximum(spread[:, index], floor), color=COLORS["vehicle"], lw=2.0,
+                    alpha=0.6, label=r"noise spread $\sqrt{(D Q D^\top)_{ii}}$")  # fmt: skip
+        for item in errors:
+            ax.semilogy(item.t, np.maximum(np.abs(item.pieces[:, index]), floor), lw=0.8,
+                        color=colors[item.method],
+                        label=f"{names[item.method]} local error")  # fmt: skip
+        last = errors[-1]
+        ax.semilogy(last.t[last.cut], np.maximum(np.abs(last.held[last.cut, index]), floor),
+                    ls="none", marker="v", ms=6, color=COLORS["nominal"],
+                    label=f"{names[last.method]} with the held input, cut steps")  # fmt: skip
+        ax.set_ylabel(STATE_LABELS[index].replace("$ [", r"$ error [", 1))
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s] (start of the step)")
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncols=2,
+               fontsize=8)  # fmt: skip
+    return fig
