@@ -494,10 +494,10 @@ def projected_mass_matrix() -> sp.Matrix:
 class ConstraintStructure:
     """Which of the five velocity constraints can be integrated, and where the vehicle can go.
 
-    A constraint ``a(q) . q' = 0`` is a one-form ``omega = a . dq`` set to zero. It is
+    A constraint ``a(q) . q' = 0`` is a one-form ``gamma = a . dq`` set to zero. It is
     holonomic (equivalent to ``h(q) = const`` for some ``h``) exactly when it is integrable,
     and by Frobenius's theorem a single one-form is integrable if and only if
-    ``omega ^ d omega = 0``. For the set of five, the admissible velocities ``q' = N nu``
+    ``gamma ^ d gamma = 0``. For the set of five, the admissible velocities ``q' = N nu``
     and their Lie brackets span the directions the vehicle can move in; their rank is
     ``7 - (number of independent integrable combinations)``, and by Chow's theorem the
     vehicle can reach every configuration on the level set of those combinations.
@@ -509,7 +509,7 @@ class ConstraintStructure:
     one_forms : sympy.Matrix, shape (5, 7)
         The rows of ``A(q)``: constraint ``i`` reads ``one_forms[i, :] . q' = 0``.
     obstructions : tuple of tuple of sympy.Expr
-        For each constraint alone, the non-zero components ``(omega ^ d omega)_{ijk}``,
+        For each constraint alone, the non-zero components ``(gamma ^ d gamma)_{ijk}``,
         ``i < j < k``; empty if (and only if) that constraint is integrable alone.
     holonomic_form : sympy.Matrix, shape (1, 7)
         The right front wheel's rolling constraint minus the left one's.
@@ -542,7 +542,7 @@ class ConstraintStructure:
 
 
 def _frobenius_obstruction(form: sp.Matrix, q: sp.Matrix) -> tuple[sp.Expr, ...]:
-    """Non-zero components of ``omega ^ d omega`` for ``omega = form . dq``."""
+    """Non-zero components of ``gamma ^ d gamma`` for ``gamma = form . dq``."""
     a = list(form)
     components = []
     for i, j, k in itertools.combinations(range(len(a)), 3):
@@ -596,14 +596,15 @@ def constraint_structure() -> ConstraintStructure:
         _lie_bracket(bracket, sideways, q),
         _lie_bracket(g_phi, sideways, q),
     )
+    g1, g2 = r"\mathbf{g}_\varphi", r"\mathbf{g}_\psi"
     names = (
-        r"g_\varphi",
-        r"g_\psi",
-        r"[g_\varphi, g_\psi]",
-        r"[g_\varphi, [g_\varphi, g_\psi]]",
-        r"[g_\psi, [g_\varphi, g_\psi]]",
-        r"[[g_\varphi, g_\psi], [g_\varphi, [g_\varphi, g_\psi]]]",
-        r"[g_\varphi, [g_\varphi, [g_\varphi, g_\psi]]]",
+        g1,
+        g2,
+        rf"[{g1}, {g2}]",
+        rf"[{g1}, [{g1}, {g2}]]",
+        rf"[{g2}, [{g1}, {g2}]]",
+        rf"[[{g1}, {g2}], [{g1}, [{g1}, {g2}]]]",
+        rf"[{g1}, [{g1}, [{g1}, {g2}]]]",
     )
     columns = sp.Matrix.hstack(*fields)[:6, :]
     determinants = tuple(

@@ -52,3 +52,25 @@ def test_plot_path_needs_params_to_draw_poses():
     with pytest.raises(ValueError, match="params"):
         plotting.plot_path(axes[0, 0], np.zeros((3, 6)), poses=[0])
     plt.close(fig)
+
+
+def test_figure_png_is_a_small_palette_image_at_the_books_resolution():
+    from io import BytesIO
+
+    from PIL import Image
+
+    fig, axes = plotting.new_figure(1, 1, height=3.0)
+    axes[0, 0].plot(np.linspace(0, 1, 50), np.sin(np.linspace(0, 6, 50)), label="a line")
+    axes[0, 0].legend()
+    data = plotting.figure_png(fig)
+    full = BytesIO()
+    fig.savefig(full, format="png", dpi=plotting.style.DPI, bbox_inches="tight")
+    plt.close(fig)
+    with Image.open(BytesIO(data)) as image:
+        assert image.format == "PNG" and image.mode == "P"
+        # Cropped to the content: a little under the book's width at the book's resolution.
+        assert 0.8 * plotting.BOOK_WIDTH * plotting.style.DPI < image.width
+        assert image.width <= plotting.BOOK_WIDTH * plotting.style.DPI
+        with Image.open(full) as reference:
+            assert image.size == reference.size
+    assert len(data) < 0.6 * len(full.getvalue())

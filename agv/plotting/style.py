@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
@@ -14,6 +16,7 @@ __all__ = [
     "SENSOR_LABELS",
     "STATE_LABELS",
     "VARIANT_LABELS",
+    "figure_png",
     "glue_figure",
     "new_figure",
     "use_book_style",
@@ -80,13 +83,39 @@ _STYLE = {
 
 
 def use_book_style() -> None:
-    """Apply the book's matplotlib style and make inline figures PNG only."""
+    """Apply the book's matplotlib style and make inline figures PNG only.
+
+    In IPython, figures are then shown (and glued) as :func:`figure_png` draws them.
+    """
     mpl.rcParams.update(_STYLE)
     try:
+        from IPython import get_ipython
         from matplotlib_inline.backend_inline import set_matplotlib_formats
     except ImportError:  # outside Jupyter there is no inline backend to configure
         return
     set_matplotlib_formats("png")
+    shell = get_ipython()
+    if shell is not None:
+        shell.display_formatter.formatters["image/png"].for_type(Figure, figure_png)
+
+
+def figure_png(figure: Figure) -> bytes:
+    """The figure as a PNG at :data:`DPI`, cropped to its content, in 256 colours.
+
+    A palette of 256 colours keeps the antialiased lines and text of these figures
+    unchanged to the eye and makes the file three to four times smaller than a full
+    colour one, so that the high resolution costs little to download.
+    """
+    from PIL import Image
+
+    full = io.BytesIO()
+    figure.savefig(full, format="png", dpi=DPI, bbox_inches="tight", facecolor="white")
+    full.seek(0)
+    with Image.open(full) as image:
+        palette = image.convert("RGB").quantize(colors=256, method=Image.Quantize.FASTOCTREE)
+    small = io.BytesIO()
+    palette.save(small, format="PNG", optimize=True)
+    return small.getvalue()
 
 
 def new_figure(
