@@ -287,23 +287,23 @@ def derive() -> Derivation:
     energy = sp.expand(_tidy(chassis + rear + front, time_angles))
 
     # 6 (first half). The lumped constants from the energy in the body velocities.
-    v, w, th_d, ps_d, ph_d = sp.symbols(
+    v_par, v_perp, th_d, ps_d, ph_d = sp.symbols(
         r"v_\parallel v_\perp \dot{\theta} \dot{\psi} \dot{\varphi}", real=True
     )
     body = {
-        qd[0]: v * sp.cos(qth) - w * sp.sin(qth),
-        qd[1]: v * sp.sin(qth) + w * sp.cos(qth),
+        qd[0]: v_par * sp.cos(qth) - v_perp * sp.sin(qth),
+        qd[1]: v_par * sp.sin(qth) + v_perp * sp.cos(qth),
         qd[2]: th_d,
         qd[3]: ps_d,
         qd[4]: ph_d,
-        qd[5]: (v - d * th_d) / ra,
-        qd[6]: (v + d * th_d) / ra,
+        qd[5]: (v_par - d * th_d) / ra,
+        qd[6]: (v_par + d * th_d) / ra,
     }
     body_energy = sp.expand(_tidy(energy.subs(body), time_angles))
     lumped = {
-        a: sp.expand(body_energy.diff(v, 2)),
+        a: sp.expand(body_energy.diff(v_par, 2)),
         b: sp.expand(body_energy.diff(th_d, 2) / 2),
-        c: sp.expand(-body_energy.diff(w, th_d)),
+        c: sp.expand(-body_energy.diff(v_perp, th_d)),
     }
 
     # 5. Lagrange-d'Alembert.
@@ -346,7 +346,7 @@ def derive() -> Derivation:
         nu=nu,
         kinetic_energy=energy,
         body_energy=body_energy,
-        body_velocities=(v, w, th_d, ps_d, ph_d),
+        body_velocities=(v_par, v_perp, th_d, ps_d, ph_d),
         lumped=lumped,
         generalized_forces=forces,
         projected=projected,
