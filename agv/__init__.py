@@ -15,6 +15,7 @@ __version__ = "0.1.0"
 _MODULES = (
     "analysis",
     "experiments",
+    "export",
     "measurements",
     "model",
     "params",
@@ -32,7 +33,10 @@ _NAMES = {
     "case_study": "scenario",
     "validation_cases": "scenario",
     "Run": "simulation",
+    "Batch": "simulation",
     "simulate": "simulation",
+    "simulate_batch": "simulation",
+    "simulate_many": "simulation",
 }
 
 __all__ = [*_MODULES, *_NAMES]
