@@ -8,6 +8,7 @@
 #   make outputs [NB=...]     re-execute notebooks and store them stripped (what git keeps)
 #   make lint                 ruff, and stored notebooks are stripped and PNG-only
 #   make readme-figure        redraw docs/figures/trajectory.png, the README's figure
+#   make lab [LAB_FLAGS=...]  open the chapters in JupyterLab, from the same environment
 #   make clean                remove _build and caches (keeps .venv); distclean also .venv
 
 SHELL := /bin/bash
@@ -34,7 +35,7 @@ NBVAL_FLAGS := --nbval-lax --nbval-current-env --nbval-cell-timeout=600 \
 	--nbval-sanitize-with tools/nbval_sanitize.cfg -p no:cacheprovider
 
 .PHONY: help venv test test-unit test-notebooks book check-offline chapter outputs \
-	lint format readme-figure clean distclean
+	lint format readme-figure lab clean distclean
 
 help:
 	@sed -n '1,/^$$/p' Makefile | sed -n 's/^# \{0,1\}//p'
@@ -84,6 +85,13 @@ format: $(STAMP)
 
 readme-figure: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python tools/readme_figure.py
+
+# Interactive: the chapters in JupyterLab on the pinned environment, with progress bars
+# (the builds turn them off). LAB_FLAGS go to jupyter-lab, e.g. LAB_FLAGS=--no-browser.
+LAB_FLAGS ?=
+lab: $(STAMP)
+	unset TQDM_DISABLE; $(BIN)/jupyter-lab --ServerApp.root_dir=. \
+		--LabApp.default_url=/lab/tree/notebooks $(LAB_FLAGS)
 
 clean:
 	rm -rf $(BUILD) .pytest_cache .ruff_cache .jupyter_cache
