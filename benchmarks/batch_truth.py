@@ -5,10 +5,12 @@ Run from the repository root: ``.venv/bin/python benchmarks/batch_truth.py [--ru
 deriving and compiling the model) it prints, for each batch size:
 
 * the median wall-clock time of ``simulate_many(case_study(), runs, seed)`` over the
-  repeats, per run, and against ``runs`` single runs (the median of ``simulate`` timed
+  repeats, and the median CPU time of the process (less disturbed by other jobs on a shared
+  machine), per run, and against ``runs`` single runs (the median of ``simulate`` timed
   alone, times ``runs``);
 * the solver's work: pieces, steps per piece, right-hand side evaluations per piece (by
-  counting what each ``solve_ivp`` call returns);
+  counting what each ``solve_ivp`` call returns), and the time spent in
+  ``agv.model.continuous_dynamics``, the vehicle's equations, out of the whole;
 * the peak memory that ``tracemalloc`` sees during the call (numpy reports its arrays to
   it), and the size of the arrays in the result.
 
@@ -29,37 +31,46 @@ from typing import Any
 
 import numpy as np
 
-from agv import simulation
+from agv import model, simulation
 from agv.scenario import case_study
 from agv.simulation import Batch, simulate, simulate_many
 
 
-def median_time(function: Callable[[], Any], repeats: int) -> float:
-    """Median wall-clock seconds of ``function()`` over ``repeats`` calls."""
-    durations = []
+def median_time(function: Callable[[], Any], repeats: int) -> tuple[float, float]:
+    """Median wall-clock and CPU seconds of ``function()`` over ``repeats`` calls."""
+    wall, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         function()
-        durations.append(time.perf_counter() - start)
-    return statistics.median(durations)
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 @contextmanager
-def counting_solver() -> Iterator[list[tuple[int, int]]]:
-    """Count (steps, right-hand side evaluations) of every ``solve_ivp`` call inside."""
+def instrumented() -> Iterator[tuple[list[tuple[int, int]], list[float]]]:
+    """Record (steps, right-hand side evaluations) of every ``solve_ivp`` call inside, and
+    the seconds of every call to the model's dynamics."""
     calls: list[tuple[int, int]] = []
-    original = simulation.solve_ivp
+    seconds: list[float] = []
+    solver, dynamics = simulation.solve_ivp, model.continuous_dynamics
 
     def counted(*args: Any, **kwargs: Any) -> Any:
-        solution = original(*args, **kwargs)
+        solution = solver(*args, **kwargs)
         calls.append((solution.t.size - 1, solution.nfev))
         return solution
 
-    simulation.solve_ivp = counted
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        result = dynamics(*args, **kwargs)
+        seconds.append(time.perf_counter() - start)
+        return result
+
+    simulation.solve_ivp, model.continuous_dynamics = counted, timed
     try:
-        yield calls
+        yield calls, seconds
     finally:
-        simulation.solve_ivp = original
+        simulation.solve_ivp, model.continuous_dynamics = solver, dynamics
 
 
 def result_bytes(batch: Batch) -> int:
@@ -80,27 +91,31 @@ def main() -> None:
     args = parser.parse_args()
     scenario = case_study()
     simulate(scenario, args.seed)
-    single = median_time(lambda: simulate(scenario, args.seed), args.repeats)
-    print(f"simulate(case_study(), {args.seed}): median {single:.2f} s")
+    single, single_cpu = median_time(lambda: simulate(scenario, args.seed), args.repeats)
+    print(f"simulate(case_study(), {args.seed}): median {single:.2f} s (CPU {single_cpu:.2f} s)")
     batch = None
     for runs in args.runs:
 
         def call(runs: int = runs) -> Batch:
             return simulate_many(scenario, runs, args.seed, progress=False)
 
-        seconds = median_time(call, args.repeats)
-        with counting_solver() as calls:
+        seconds, cpu = median_time(call, args.repeats)
+        start = time.perf_counter()
+        with instrumented() as (calls, in_model):
             call()
+        whole = time.perf_counter() - start
         steps, evaluations = np.array(calls).T
         tracemalloc.start()
         batch = call()
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
         print(
-            f"{runs:5d} runs: median {seconds:.2f} s, {1e3 * seconds / runs:.1f} ms per run, "
+            f"{runs:5d} runs: median {seconds:.2f} s (CPU {cpu:.2f} s), "
+            f"{1e3 * seconds / runs:.1f} ms per run, "
             f"{runs * single / seconds:.1f} times faster than {runs} single runs; "
             f"{steps.size} pieces, steps per piece mean {steps.mean():.2f} max {steps.max()}, "
-            f"{evaluations.sum()} evaluations ({evaluations.mean():.1f} per piece); "
+            f"{evaluations.sum()} evaluations ({evaluations.mean():.1f} per piece), "
+            f"{100 * sum(in_model) / whole:.0f} % of the time in the model's dynamics; "
             f"peak memory {peak / 2**20:.0f} MiB, result {result_bytes(batch) / 2**20:.0f} MiB"
         )
     if batch is None or not args.compare:
