@@ -14,8 +14,11 @@ __version__ = "0.1.0"
 
 _MODULES = (
     "analysis",
+    "codegen",
+    "evaluation",
     "experiments",
     "export",
+    "filters",
     "measurements",
     "model",
     "params",
@@ -32,6 +35,10 @@ _NAMES = {
     "Sensor": "scenario",
     "case_study": "scenario",
     "validation_cases": "scenario",
+    "ekf": "filters",
+    "rts": "filters",
+    "ukf": "filters",
+    "urts": "filters",
     "Run": "simulation",
     "Batch": "simulation",
     "simulate": "simulation",
