@@ -600,9 +600,6 @@ def _integrate(
     piece_of = np.clip(index - 1, 0, pieces - 1)
     at_times = np.empty((times.size, runs, _AUGMENTED))
     options = _solver_options(method, runs)
-    # A single run's inputs lose the runs axis, and with them its states in the right-hand
-    # side: the model's functions are faster on scalars than on arrays of one element.
-    inputs = inputs if runs > 1 else inputs[0]
     # tqdm reads TQDM_DISABLE as the default of `disable`, which an explicit value overrides:
     # pass it only to turn the bar off.
     bar = tqdm(range(pieces), desc="truth", unit="piece", **({} if progress else {"disable": True}))
@@ -615,7 +612,7 @@ def _integrate(
             method=method,
             rtol=rtol,
             atol=atol,
-            args=(inputs[..., i, :], scenario.params, variant),
+            args=(inputs[:, i], scenario.params, variant),
             dense_output=inside.size > 0,
             **options,
         )
@@ -652,10 +649,10 @@ def _augmented_dynamics(
     variant: Variant,
 ) -> NDArray[np.float64]:
     """Right-hand side of the stacked ``(x, work)`` of every run: the dynamics and the
-    power of the torques, with ``u`` of shape (runs, 2), or (2,) for a single run."""
-    x = z.reshape(*u.shape[:-1], _AUGMENTED)[..., :6]
+    power of the torques, with ``u`` of shape (runs, 2)."""
+    x = z.reshape(-1, _AUGMENTED)[:, :6]
     rates = model.continuous_dynamics(x, u, params, variant)
-    return np.concatenate([rates, model.input_power(x, u)[..., None]], axis=-1).ravel()
+    return np.concatenate([rates, model.input_power(x, u)[:, None]], axis=1).ravel()
 
 
 def _frozen(array: NDArray[np.float64]) -> NDArray[np.float64]:
