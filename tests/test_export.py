@@ -7,6 +7,7 @@ import pytest
 import scipy.io
 
 from agv import export
+from agv.filters import ekf, rts, ukf
 from agv.measurements import Measurements
 from agv.params import VehicleParams
 from agv.scenario import case_study
@@ -128,6 +129,17 @@ def test_npz_names_the_nested_fields_by_path(tmp_path, batch):
         np.testing.assert_array_equal(archive["measurements/values"], batch.measurements.values)
         assert float(archive["scenario/sensors/1/period"]) == 0.08
         assert export.SCHEMA_NAME in archive.files
+
+
+@pytest.mark.parametrize("suffix", SUFFIXES)
+def test_filter_and_smoother_results_round_trip(tmp_path, suffix):
+    # Results of other modules: settings in a dict, an optional Jacobian that is None for
+    # the UKF, event arrays of bool and of sensor names padded with "".
+    short = simulate_many(_short_case(0.5), 2, 3, progress=False)
+    filtered = ekf(short.measurements, short.scenario, short.x0_estimate)
+    for result in (rts(filtered), ukf(short.measurements, short.scenario, short.x0_estimate)):
+        export.save(tmp_path / f"result{suffix}", result)
+        _assert_same(result, export.load(tmp_path / f"result{suffix}"))
 
 
 # Generic dataclasses --------------------------------------------------------------------
