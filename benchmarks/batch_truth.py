@@ -16,23 +16,27 @@ deriving and compiling the model) it prints, for each batch size:
 
 Then it simulates ``--compare`` runs of the largest batch alone, with ``simulate(scenario,
 batch.seeds[i])``, and prints the largest difference from the batch: positions, all states,
-measurements.
+measurements. Last, it times :func:`agv.export.save` and :func:`agv.export.load` of the
+largest batch in each format, in a temporary folder, and gives the file sizes.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
+import tempfile
 import time
 import tracemalloc
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from agv import model, simulation
-from agv.scenario import case_study
+from agv import export, model, simulation
+from agv.scenario import Scenario, case_study
 from agv.simulation import Batch, simulate, simulate_many
 
 
@@ -118,9 +122,16 @@ def main() -> None:
             f"{100 * sum(in_model) / whole:.0f} % of the time in the model's dynamics; "
             f"peak memory {peak / 2**20:.0f} MiB, result {result_bytes(batch) / 2**20:.0f} MiB"
         )
-    if batch is None or not args.compare:
+    if batch is None:
         return
-    picked = np.unique(np.linspace(0, batch.runs - 1, args.compare).astype(int))
+    if args.compare:
+        compare(scenario, batch, args.compare)
+    time_export(batch)
+
+
+def compare(scenario: Scenario, batch: Batch, count: int) -> None:
+    """Print the largest difference between ``count`` runs of ``batch`` and their single runs."""
+    picked = np.unique(np.linspace(0, batch.runs - 1, count).astype(int))
     worst = {"position, m": 0.0, "any state": 0.0, "measurement": 0.0}
     for i in picked:
         alone = simulate(scenario, batch.seeds[i])
@@ -132,6 +143,24 @@ def main() -> None:
         worst["measurement"] = max(worst["measurement"], spread)
     report = ", ".join(f"{name} {value:.1e}" for name, value in worst.items())
     print(f"largest batch - single difference over {picked.size} of {batch.runs} runs: {report}")
+
+
+def time_export(batch: Batch) -> None:
+    """Print how long saving and loading ``batch`` take in each format, and the file sizes."""
+    with tempfile.TemporaryDirectory() as folder:
+        for suffix in export.FORMATS:
+            path = Path(folder) / f"batch{suffix}"
+            start = time.perf_counter()
+            export.save(path, batch)
+            saved = time.perf_counter() - start
+            start = time.perf_counter()
+            export.load(path)
+            loaded = time.perf_counter() - start
+            size = os.path.getsize(path) / 2**20
+            print(
+                f"export of {batch.runs} runs to {suffix}: save {saved:.2f} s, "
+                f"load {loaded:.2f} s, {size:.0f} MiB"
+            )
 
 
 if __name__ == "__main__":
