@@ -14,6 +14,7 @@ __version__ = "0.1.0"
 
 _MODULES = (
     "analysis",
+    "bound",
     "codegen",
     "evaluation",
     "experiments",
@@ -21,6 +22,7 @@ _MODULES = (
     "filters",
     "measurements",
     "model",
+    "observability",
     "params",
     "plotting",
     "scenario",
