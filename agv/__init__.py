@@ -18,6 +18,7 @@ _MODULES = (
     "codegen",
     "evaluation",
     "experiments",
+    "export",
     "filters",
     "measurements",
     "model",
@@ -41,7 +42,10 @@ _NAMES = {
     "ukf": "filters",
     "urts": "filters",
     "Run": "simulation",
+    "Batch": "simulation",
     "simulate": "simulation",
+    "simulate_batch": "simulation",
+    "simulate_many": "simulation",
 }
 
 __all__ = [*_MODULES, *_NAMES]
