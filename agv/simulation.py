@@ -70,6 +70,13 @@ from agv.scenario import Scenario
 
 Variant = Literal["derived", "report"]
 Seed = int | np.random.SeedSequence
+#: Where a run starts: ``"fixed"``, the truth at the scenario's ``x0`` and the filters'
+#: initial estimate drawn from ``N(x0, P0)`` (the report's experiment); ``"prior"``, the
+#: truth drawn from ``N(x0, P0)`` and the estimate at ``x0`` (the Bayesian ensemble, over
+#: which a posterior Cramer-Rao bound is a bound). The same seed draws the same point: it is
+#: the estimate in one and the truth in the other.
+Start = Literal["fixed", "prior"]
+STARTS = ("fixed", "prior")
 
 #: Integrator and tolerances of the truth. The pieces between cuts are at most 0.05 s long,
 #: which the 8th-order DOP853 covers in one or a few steps; at these tolerances halving both
@@ -98,6 +105,7 @@ class _Simulated:
     method: str
     rtol: float
     atol: float
+    start: Start
     t: NDArray[np.float64]
     x: NDArray[np.float64]
     u_nominal: NDArray[np.float64]
@@ -133,6 +141,9 @@ class Run(_Simulated):
         The solve_ivp method.
     rtol, atol : float
         The solver tolerances.
+    start : {"fixed", "prior"}
+        Whether the truth started at the scenario's ``x0`` (and ``x0_estimate`` was drawn)
+        or the other way round; see :data:`Start`.
     t : numpy.ndarray, shape (N + 1,)
         Filter grid ``k dt``, s.
     x : numpy.ndarray, shape (N + 1, 6)
@@ -148,7 +159,8 @@ class Run(_Simulated):
     work : numpy.ndarray, shape (N + 1,)
         Work done by the two torques since ``t = 0``, J.
     x0_estimate : numpy.ndarray, shape (6,)
-        The filters' initial estimate, ``x0 + chol(P0) n`` with ``n`` standard normal.
+        The filters' initial estimate: ``x0 + chol(P0) n`` with ``n`` standard normal, or
+        ``x0`` itself when the truth started there (``start="prior"``).
     measurements : Measurements
         Every sensor's noisy samples at its own times.
     true_measurements : Measurements
@@ -225,6 +237,7 @@ class Batch(_Simulated):
             method=self.method,
             rtol=self.rtol,
             atol=self.atol,
+            start=self.start,
             t=self.t,
             x=self.x[index],
             u_nominal=self.u_nominal,
@@ -245,6 +258,7 @@ def simulate(
     rtol: float = RTOL,
     atol: float = ATOL,
     method: str = METHOD,
+    start: Start = "fixed",
 ) -> Run:
     """Simulate one run of ``scenario``.
 
@@ -261,6 +275,9 @@ def simulate(
         Relative and absolute tolerances of the integrator.
     method : str
         A :func:`scipy.integrate.solve_ivp` method; DOP853 by default.
+    start : {"fixed", "prior"}
+        Whether the truth starts at the scenario's ``x0`` and the initial estimate is
+        drawn, or the other way round (:data:`Start`).
 
     Returns
     -------
@@ -278,7 +295,14 @@ def simulate(
     """
     _check_seed(seed, "seed")
     batch = simulate_batch(
-        scenario, (seed,), variant=variant, rtol=rtol, atol=atol, method=method, progress=False
+        scenario,
+        (seed,),
+        variant=variant,
+        rtol=rtol,
+        atol=atol,
+        method=method,
+        progress=False,
+        start=start,
     )
     return batch.run(0)
 
@@ -292,6 +316,7 @@ def simulate_batch(
     atol: float = ATOL,
     method: str = METHOD,
     progress: bool = True,
+    start: Start = "fixed",
 ) -> Batch:
     """Simulate one run of ``scenario`` per seed, all integrated as one stacked system.
 
@@ -305,7 +330,7 @@ def simulate_batch(
         What to simulate.
     seeds : iterable of (int or numpy.random.SeedSequence)
         One seed per run, as :func:`simulate` takes them; at least one.
-    variant, rtol, atol, method
+    variant, rtol, atol, method, start
         As for :func:`simulate`.
     progress : bool
         Show a progress bar over the pieces of the integration (tqdm). When true, the
@@ -327,13 +352,18 @@ def simulate_batch(
         If the integrator fails.
     """
     _check_arguments(scenario, variant, rtol, atol, method)
+    if start not in STARTS:
+        raise ValueError(f"start must be one of {STARTS}, got {start!r}")
     seeds = _check_seeds(seeds)
     noise_model = _NoiseModel.of(scenario)
     draws = [noise_model.draw(seed) for seed in seeds]
     input_noise = _frozen(np.stack([draw.input_noise for draw in draws]))
+    drawn = np.stack([draw.x0_estimate for draw in draws])
+    fixed = np.broadcast_to(scenario.x0, drawn.shape)
+    initial, estimate = (fixed, drawn) if start == "fixed" else (drawn, fixed)
     times = _sample_times(scenario)
     on_grid, at_times = _integrate(
-        scenario, input_noise, times, variant, method, rtol, atol, progress
+        scenario, input_noise, initial, times, variant, method, rtol, atol, progress
     )
     measurements, true_measurements = _sample(scenario, times, at_times[..., :6], draws)
     u_nominal = _frozen(scenario.inputs(scenario.grid[:-1]))
@@ -344,13 +374,14 @@ def simulate_batch(
         method=method,
         rtol=float(rtol),
         atol=float(atol),
+        start=start,
         t=scenario.grid,
         x=_frozen(on_grid[..., :6]),
         u_nominal=u_nominal,
         input_noise=input_noise,
         u_applied=_frozen(u_nominal + input_noise),
         work=_frozen(on_grid[..., 6]),
-        x0_estimate=_frozen(np.stack([draw.x0_estimate for draw in draws])),
+        x0_estimate=_frozen(estimate),
         measurements=measurements,
         true_measurements=true_measurements,
     )
@@ -366,6 +397,7 @@ def simulate_many(
     atol: float = ATOL,
     method: str = METHOD,
     progress: bool = True,
+    start: Start = "fixed",
 ) -> Batch:
     """Simulate ``runs`` runs of ``scenario`` whose seeds are spawned from ``seed``.
 
@@ -409,6 +441,7 @@ def simulate_many(
         atol=atol,
         method=method,
         progress=progress,
+        start=start,
     )
 
 
@@ -578,6 +611,7 @@ def input_pieces(
 def _integrate(
     scenario: Scenario,
     input_noise: NDArray[np.float64],
+    initial: NDArray[np.float64],
     times: NDArray[np.float64],
     variant: Variant,
     method: str,
@@ -594,7 +628,8 @@ def _integrate(
     cuts, inputs = input_pieces(scenario, input_noise)
     runs, pieces = inputs.shape[:2]
     states = np.empty((cuts.size, runs, _AUGMENTED))
-    states[0] = np.append(scenario.x0, 0.0)
+    states[0, :, :6] = initial
+    states[0, :, 6] = 0.0
     index = np.searchsorted(cuts, times)
     exact = (index < cuts.size) & (cuts[np.minimum(index, cuts.size - 1)] == times)
     piece_of = np.clip(index - 1, 0, pieces - 1)

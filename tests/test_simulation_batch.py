@@ -251,3 +251,17 @@ def test_batch_functions_reject_a_non_scenario():
         simulate_batch("case study", [0])
     with pytest.raises(TypeError, match="scenario"):
         simulate_many(None, 2, 0)
+
+
+def test_a_prior_start_swaps_the_truth_and_the_estimate():
+    scenario = _short_case()
+    fixed = simulation.simulate_many(scenario, 3, 11, progress=False)
+    prior = simulation.simulate_many(scenario, 3, 11, progress=False, start="prior")
+    np.testing.assert_array_equal(prior.x[:, 0], fixed.x0_estimate)
+    np.testing.assert_array_equal(prior.x0_estimate, np.broadcast_to(scenario.x0, (3, 6)))
+    np.testing.assert_array_equal(prior.input_noise, fixed.input_noise)
+    assert prior.start == "prior" and prior.run(1).start == "prior"
+    # Started elsewhere, the truths differ.
+    assert np.max(np.abs(prior.x[:, -1] - fixed.x[:, -1])) > 1e-3
+    with pytest.raises(ValueError, match="start"):
+        simulation.simulate_many(scenario, 2, 0, progress=False, start="random")
