@@ -14,12 +14,15 @@ __version__ = "0.1.0"
 
 _MODULES = (
     "analysis",
+    "bound",
     "codegen",
     "evaluation",
     "experiments",
+    "export",
     "filters",
     "measurements",
     "model",
+    "observability",
     "params",
     "plotting",
     "scenario",
@@ -39,7 +42,10 @@ _NAMES = {
     "ukf": "filters",
     "urts": "filters",
     "Run": "simulation",
+    "Batch": "simulation",
     "simulate": "simulation",
+    "simulate_batch": "simulation",
+    "simulate_many": "simulation",
 }
 
 __all__ = [*_MODULES, *_NAMES]

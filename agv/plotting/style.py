@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
@@ -13,6 +15,8 @@ __all__ = [
     "INPUT_LABELS",
     "SENSOR_LABELS",
     "STATE_LABELS",
+    "VARIANT_LABELS",
+    "figure_png",
     "glue_figure",
     "new_figure",
     "use_book_style",
@@ -54,14 +58,20 @@ SENSOR_LABELS = {
     "phi_dot": r"$\dot\varphi$ [rad/s]",
     "psi": r"$\psi$ [rad]",
     "x": r"$x$ [m]",
-    "d_a": r"$d_a$ [m]",
+    "d_a": r"$\rho$ [m]",
 }
+#: Legend labels of the two sets of equations of motion.
+VARIANT_LABELS = {"derived": "derived equations", "report": "report's printed equations"}
+#: Resolution of the figures, dots per inch: a figure at the book's width is 1400 pixels
+#: wide, about twice the width it is shown at, so that it stays sharp on high-density
+#: screens.
+DPI = 200
 
 _STYLE = {
     "figure.figsize": (BOOK_WIDTH, 3.6),
-    "figure.dpi": 110,
+    "figure.dpi": DPI,
     "figure.constrained_layout.use": True,
-    "savefig.dpi": 110,
+    "savefig.dpi": DPI,
     "font.size": 10,
     "axes.titlesize": 10,
     "axes.labelsize": 10,
@@ -79,13 +89,39 @@ _STYLE = {
 
 
 def use_book_style() -> None:
-    """Apply the book's matplotlib style and make inline figures PNG only."""
+    """Apply the book's matplotlib style and make inline figures PNG only.
+
+    In IPython, figures are then shown (and glued) as :func:`figure_png` draws them.
+    """
     mpl.rcParams.update(_STYLE)
     try:
+        from IPython import get_ipython
         from matplotlib_inline.backend_inline import set_matplotlib_formats
     except ImportError:  # outside Jupyter there is no inline backend to configure
         return
     set_matplotlib_formats("png")
+    shell = get_ipython()
+    if shell is not None:
+        shell.display_formatter.formatters["image/png"].for_type(Figure, figure_png)
+
+
+def figure_png(figure: Figure) -> bytes:
+    """The figure as a PNG at :data:`DPI`, cropped to its content, in 256 colours.
+
+    A palette of 256 colours keeps the antialiased lines and text of these figures
+    unchanged to the eye and makes the file three to four times smaller than a full
+    colour one, so that the high resolution costs little to download.
+    """
+    from PIL import Image
+
+    full = io.BytesIO()
+    figure.savefig(full, format="png", dpi=DPI, bbox_inches="tight", facecolor="white")
+    full.seek(0)
+    with Image.open(full) as image:
+        palette = image.convert("RGB").quantize(colors=256, method=Image.Quantize.FASTOCTREE)
+    small = io.BytesIO()
+    palette.save(small, format="PNG", optimize=True)
+    return small.getvalue()
 
 
 def new_figure(
