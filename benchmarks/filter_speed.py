@@ -24,7 +24,8 @@ the same events, the eight-state augmented vector and the same stacked updates
   (8, alpha=1, beta=2, kappa=0), ``discrete_step`` called per sigma point
   (target: ``ukf`` / it <= 0.25);
 * ``ekf-batch``, ``ukf-batch``: the package's filters on a batch of ``--batch`` runs
-  (target: batch / one run <= 10).
+  (seeds ``S`` to ``S + R - 1``, simulated together by
+  :func:`agv.simulation.simulate_batch`; target: batch / one run <= 10).
 
 Before timing, the script checks that the contenders compute the same thing: the typed
 model against :mod:`agv.model` (1e-12), and each peer's estimate against the package's.
@@ -50,7 +51,7 @@ import peers
 
 import agv
 from agv import filters
-from agv.measurements import Measurements
+from agv.simulation import simulate_batch
 
 #: ratio name -> (numerator, denominator, target).
 RATIOS = {
@@ -112,17 +113,16 @@ def contenders(seed: int, batch: int) -> dict[str, Callable[[], object]]:
             )
     if batch:
         started = time.perf_counter()
-        runs = [run] + [agv.simulate(scenario, seed + i) for i in range(1, batch)]
+        runs = simulate_batch(scenario, range(seed, seed + batch), progress=False)
         print(f"simulated a batch of {batch} runs in {time.perf_counter() - started:.0f} s")
-        stacked = Measurements.stack([r.measurements for r in runs])
-        starts = np.stack([r.x0_estimate for r in runs])
+        stacked, starts = runs.measurements, runs.x0_estimate
         calls["ekf-batch"] = lambda: filters.ekf(stacked, scenario, starts, gate=None)
         if ukf is not None:
             calls["ukf-batch"] = lambda: ukf(stacked, scenario, starts, gate=None)
-        batch_result = calls["ekf-batch"]()
+        alone = filters.ekf(stacked.run(0), scenario, starts[0], gate=None)
         print(
-            "ekf-batch, run 0, against ekf: states differ by at most "
-            f"{np.abs(batch_result.x[0] - calls['ekf']().x).max():.1e}"
+            "ekf-batch, run 0, against that run alone: states differ by at most "
+            f"{np.abs(calls['ekf-batch']().x[0] - alone.x).max():.1e}"
         )
     return calls
 

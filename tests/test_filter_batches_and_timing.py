@@ -6,15 +6,15 @@
   state goes through the generated ``math`` programs, a stack through the ``numpy`` ones),
   so they differ by round-off. The smoother's covariance ``P^s = P + G (P^s_+ - P^-_+) G^T``
   is a difference of terms of the size of the filtered ``P``; in the first seconds it is
-  about 5000 times smaller than they are (2e-2 against 5e-6), so its round-off is some
-  1e-16 of the filtered ``P``, but 1e-11 of its own size (measured: 1.2e-11). Measured
-  against the filtered ``P`` both passes agree to about 3e-15. The UKF's covariances
+  about 5000 times smaller than they are (2e-2 against 5e-6), so a round-off in the last
+  digits of those terms is 1e-11 of its own size (measured: 1.4e-11), while measured
+  against the filtered ``P`` both passes agree to 4e-14. The UKF's covariances
   are held to 1e-11 instead: they are sums of products of sigma-point deviations
   ``X_i - m``, where the points sit about 11 m from the origin and spread about 1e-3 m
   late in the run, so each deviation carries a relative round-off of about
   ``eps |x| / sigma = 2.2e-16 * 11 / 1e-3 = 2.4e-12``, and two code paths that differ in
-  the last bit of the points differ by that much (measured: 3.0e-12; the states agree to
-  7e-14).
+  the last bit of the points differ by that much (measured: 3.3e-12; the states agree to
+  1.3e-13).
 * When every sample time and every edge of the nominal input lies on the 0.05 s grid,
   exact timing has nothing to do that tick timing does not: the two give the same
   estimates. On the case study (a 0.08 s encoder, a pulse starting at 0.58 s) they differ.
@@ -28,8 +28,8 @@ from numpy.typing import NDArray
 
 import agv
 from agv import filters
-from agv.measurements import Measurements
 from agv.scenario import InputProfile, Scenario, Sensor
+from agv.simulation import Batch, simulate_batch
 
 RUNS = 5
 TOLERANCE = 1e-12
@@ -59,9 +59,8 @@ def assert_same(
 
 
 @pytest.fixture(scope="module")
-def case_runs() -> list:
-    scenario = agv.case_study()
-    return [agv.simulate(scenario, seed) for seed in range(10, 10 + RUNS)]
+def case_runs() -> Batch:
+    return simulate_batch(agv.case_study(), range(10, 10 + RUNS), progress=False)
 
 
 def filter_and_smooth(name: str):
@@ -77,14 +76,13 @@ def filter_and_smooth(name: str):
 @pytest.mark.parametrize("timing", ["exact", "tick"])
 def test_a_batch_equals_its_runs_one_by_one(case_runs, name, timing):
     run_filter, smooth = filter_and_smooth(name)
-    scenario = case_runs[0].scenario
-    batch = Measurements.stack([run.measurements for run in case_runs])
-    x0 = np.stack([run.x0_estimate for run in case_runs])
+    scenario = case_runs.scenario
+    batch, x0 = case_runs.measurements, case_runs.x0_estimate
     filtered = run_filter(batch, scenario, x0, timing=timing)
     smoothed = smooth(filtered)
     assert filtered.x.shape == (RUNS, scenario.grid.size, 6)
-    for index, run in enumerate(case_runs):
-        single = run_filter(run.measurements, scenario, run.x0_estimate, timing=timing)
+    for index in range(RUNS):
+        single = run_filter(batch.run(index), scenario, x0[index], timing=timing)
         relative = COVARIANCE_TOLERANCE[name]
         assert_same(filtered.x[index], filtered.P[index], single.x, single.P, relative=relative)
         single_smoothed = smooth(single)
@@ -153,7 +151,7 @@ def test_exact_timing_equals_tick_timing_when_everything_is_on_the_grid(grid_run
 @pytest.mark.parametrize("name", ["ekf", pytest.param("ukf", marks=needs_ukf)], ids=["ekf", "ukf"])
 def test_exact_and_tick_timing_differ_on_the_case_study(case_runs, name):
     run_filter, _ = filter_and_smooth(name)
-    run = case_runs[0]
+    run = case_runs.run(0)
     exact, tick = (
         run_filter(run.measurements, run.scenario, run.x0_estimate, timing=timing)
         for timing in ("exact", "tick")

@@ -14,8 +14,8 @@ timeline. The UKF must agree in the same way with filterpy's ``UnscentedKalmanFi
 
 Tolerances: the state to 1e-9 (absolute, in m, rad, rad/s; the positions reach about
 11 m), each covariance to 1e-9 of its largest entry. The filters differ in round-off
-only (filterpy inverts S and does not symmetrise), and measured differences are about
-1e-14 for the states and 1e-13 of the covariances' size.
+only (filterpy inverts S and does not symmetrise); the measured differences are at most
+6e-14 for the states and 5e-13 of the covariances' size.
 """
 
 from __future__ import annotations
