@@ -188,3 +188,19 @@ def test_the_gate_of_a_gaussian_sum_decides_for_the_whole_mixture(scenario, run)
     assert np.all(used == used[:1])
     late = run.t > 10
     assert np.max(np.abs(errors(mixture.x, run.x)[late, :3])) < 0.05
+
+
+@pytest.mark.parametrize("components", [1, 3])
+def test_keeping_only_the_grid_gives_the_same_estimate_and_innovations(scenario, run, components):
+    options = {"components": components, "gate": 0.999}
+    full = filters.ekf(run.measurements, scenario, run.x0_estimate, **options)
+    grid = filters.ekf(run.measurements, scenario, run.x0_estimate, store="grid", **options)
+    np.testing.assert_array_equal(grid.x, full.x)
+    np.testing.assert_array_equal(grid.P, full.P)
+    np.testing.assert_array_equal(grid.events.nis, full.events.nis)
+    np.testing.assert_array_equal(grid.events.log_likelihood, full.events.log_likelihood)
+    assert grid.events.filtered_cov is None and grid.components is None
+    with pytest.raises(ValueError, match="store='all'"):
+        filters.rts(grid)
+    with pytest.raises(ValueError, match="store"):
+        filters.ekf(run.measurements, scenario, run.x0_estimate, store="events")

@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from agv.filters import mixture
-from agv.filters.forward import Decide, Prediction, forward
+from agv.filters.forward import Decide, Prediction, Store, check_store, forward
 from agv.filters.gaussian import Correction, correct, symmetrize, wrap_columns
 from agv.filters.problem import Problem, prepare
 from agv.filters.result import FilterResult
@@ -50,6 +50,7 @@ def ekf(
     slips: Collection[str] = (),
     gate: float | None = None,
     components: int = 1,
+    store: Store = "all",
     iterations: int = 1,
     system: System | None = None,
 ) -> FilterResult:
@@ -85,6 +86,9 @@ def ekf(
     components : int
         Gaussian-sum components of the prior, split along the heading
         (:mod:`agv.filters.mixture`); 1 is a single Gaussian.
+    store : {"all", "grid"}
+        Keep every event's moments (what a smoother needs), or only those at the grid
+        times and the innovations (a Monte Carlo evaluation, in a fraction of the memory).
     iterations : int
         Gauss-Newton iterations of each update; 1 is the plain EKF.
     system : System, optional
@@ -106,7 +110,8 @@ def ekf(
     if iterations < 1:
         raise ValueError(f"iterations must be at least 1, got {iterations}")
     options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
-    options |= {"gate": gate, "iterations": iterations, "system": system}
+    check_store(store)
+    options |= {"store": store, "gate": gate, "iterations": iterations, "system": system}
     if mixture.split(components)[0].size > 1:
         return mixture.gaussian_sum(_run, measurements, scenario, x0, P0, components, options)
     return _run(measurements, scenario, x0, P0=P0, groups=None, **options)
@@ -126,6 +131,7 @@ def _run(
     iterations: int,
     system: System | None,
     groups: mixture.Groups | None,
+    store: Store,
 ) -> FilterResult:
     """The EKF of :func:`ekf` on a single Gaussian prior (per run, or per component of
     ``groups``)."""
@@ -161,6 +167,7 @@ def _run(
         ),
         keeps_transition=True,
         groups=groups,
+        store=store,
     )
 
 

@@ -1,25 +1,39 @@
-"""The forward pass that the EKF and the UKF share: walk the events, keep every moment.
+"""The forward pass that the EKF and the UKF share: walk the events, keep the moments.
 
 A filter supplies two functions, ``predict(mean, cov, event)`` and
-``update(mean, cov, event, values)``, for stacks of runs; :func:`forward` starts from the
-augmented prior ``(x0, 0), blockdiag(P0, Q)``, calls them event by event, and stores what
-the smoothers and the consistency tests need in a :class:`~agv.filters.result.FilterResult`.
+``update(mean, cov, event, values, decide)``, for stacks of runs; :func:`forward` starts
+from the augmented prior ``(x0, 0), blockdiag(P0, Q)``, calls them event by event, and
+stores what the smoothers and the consistency tests need in a
+:class:`~agv.filters.result.FilterResult`.
+
+With ``store="all"`` every event's moments are kept (a smoother needs them); with
+``store="grid"`` only the moments at the grid times and the innovations, which is what a
+Monte Carlo evaluation of the filter needs, at a small fraction of the memory.
+
+When the runs are the components of Gaussian sums (``groups``), the mixtures are formed
+event by event: the components' weights are updated with their innovations' densities,
+the gate decides for each mixture as a whole, and the mixtures' moments and innovations
+are what is kept (with the components' own run, when every event is stored).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.special import logsumexp
 
 from agv.filters.gaussian import Correction, select_samples
-from agv.filters.mixture import Groups
+from agv.filters.mixture import Groups, merge
 from agv.filters.problem import Problem
 from agv.filters.result import Events, FilterResult
 from agv.filters.timeline import Event
+
+Store = Literal["all", "grid"]
+STORES = ("all", "grid")
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +74,12 @@ def initial_moments(problem: Problem) -> tuple[NDArray[np.float64], NDArray[np.f
     return mean, cov
 
 
+def check_store(store: str) -> None:
+    """Raise ValueError unless ``store`` names what a forward pass keeps."""
+    if store not in STORES:
+        raise ValueError(f"store must be one of {STORES}, got {store!r}")
+
+
 def forward(
     problem: Problem,
     name: str,
@@ -70,6 +90,7 @@ def forward(
     keeps_transition: bool,
     sqrt_fallbacks: Callable[[], NDArray[np.int64]] | None = None,
     groups: Groups | None = None,
+    store: Store = "all",
 ) -> FilterResult:
     """Run a filter over every event of ``problem`` and collect its result.
 
@@ -87,106 +108,261 @@ def forward(
     sqrt_fallbacks : callable, optional
         Called at the end for the count of square-root fallbacks per run.
     groups : Groups, optional
-        When the runs are the components of Gaussian sums: the gate then decides on each
-        sample for a whole mixture, from its predictive moments, and every component of it
-        uses the same samples, so that their likelihoods stay comparable.
+        When the runs are the components of Gaussian sums.
+    store : {"all", "grid"}
+        Which moments to keep (see the module's docstring).
     """
+    check_store(store)
     events = problem.timeline.events
-    runs, na, count, width = problem.runs, problem.augmented_size, len(events), 0
-    width = problem.timeline.max_records
-    predicted_mean = np.empty((runs, count, na))
-    predicted_cov = np.empty((runs, count, na, na))
-    filtered_mean = np.empty((runs, count, na))
-    filtered_cov = np.empty((runs, count, na, na))
-    cross_cov = np.zeros((runs, count, na, na))
-    transition = np.empty((runs, count, na, na)) if keeps_transition else None
-    innovation = np.full((runs, count, width), np.nan)
-    innovation_cov = np.zeros((runs, count, width, width))
-    used = np.zeros((runs, count, width), dtype=bool)
-    rejected = np.zeros((runs, count, width), dtype=bool)
-    nis = np.zeros((runs, count))
-    log_likelihood = np.zeros((runs, count))
-    sensors = np.full((count, width), "", dtype="<U8")
-
-    mean, cov = initial_moments(problem)
-    if transition is not None:
-        transition[:, 0] = np.eye(na)
-    values = problem.values
     if groups is None:
-
-        def decide(values: NDArray, innovation: NDArray, innovation_cov: NDArray):
-            return select_samples(values, innovation, innovation_cov, problem.gate_threshold)
-
+        recorder = _Recorder(problem, store, keeps_transition)
+        decide = recorder.decide
     else:
-        log_weights = np.tile(np.log(groups.weights), groups.runs)
-
-        def decide(values: NDArray, innovation: NDArray, innovation_cov: NDArray):
-            return groups.select(
-                values, innovation, innovation_cov, log_weights, problem.gate_threshold
-            )
-
+        components = _Recorder(problem, "all", keeps_transition) if store == "all" else None
+        recorder = _MixtureRecorder(problem, store, groups, components)
+        decide = recorder.decide
+    mean, cov = initial_moments(problem)
+    values = problem.values
     for j, event in enumerate(events):
         if j:
             prediction = predict(mean, cov, event)
             mean, cov = prediction.mean, prediction.cov
-            cross_cov[:, j] = prediction.cross_cov
-            if transition is not None:
-                transition[:, j] = prediction.transition
-        predicted_mean[:, j] = mean
-        predicted_cov[:, j] = cov
-        size = event.records.size
-        if size:
+            recorder.predicted(j, prediction)
+        else:
+            recorder.predicted(j, Prediction(mean, cov, np.zeros_like(cov), _identity(cov)))
+        if event.records.size:
             correction = update(mean, cov, event, values[:, event.records], decide)
             mean, cov = correction.mean, correction.cov
-            if groups is not None:
-                log_weights += correction.log_likelihood
-            innovation[:, j, :size] = correction.innovation
-            innovation_cov[:, j, :size, :size] = correction.innovation_cov
-            used[:, j, :size] = correction.used
-            rejected[:, j, :size] = correction.rejected
-            nis[:, j] = correction.nis
-            log_likelihood[:, j] = correction.log_likelihood
-            sensors[j, :size] = event.sensors
-        filtered_mean[:, j] = mean
-        filtered_cov[:, j] = cov
-
-    squeeze = _squeezer(problem.batch)
-    n = problem.system.state_size
-    grid = problem.timeline.grid_events
-    result_events = Events(
-        time=problem.timeline.times,
-        fresh_noise=problem.timeline.fresh_noise,
-        sensors=sensors,
-        predicted_mean=squeeze(predicted_mean),
-        predicted_cov=squeeze(predicted_cov),
-        filtered_mean=squeeze(filtered_mean),
-        filtered_cov=squeeze(filtered_cov),
-        cross_cov=squeeze(cross_cov),
-        transition=None if transition is None else squeeze(transition),
-        innovation=squeeze(innovation),
-        innovation_cov=squeeze(innovation_cov),
-        used=squeeze(used),
-        rejected=squeeze(rejected),
-        nis=squeeze(nis),
-        dof=squeeze(used.sum(axis=-1)),
-        log_likelihood=squeeze(log_likelihood),
-    )
-    fallbacks = np.zeros(runs, dtype=int) if sqrt_fallbacks is None else sqrt_fallbacks()
-    return FilterResult(
-        name=name,
-        scenario=problem.scenario,
-        settings=settings,
-        t=problem.scenario.grid,
-        x=squeeze(filtered_mean[:, grid, :n]),
-        P=squeeze(filtered_cov[:, grid, :n, :n]),
-        grid_events=grid,
-        events=result_events,
-        sqrt_fallbacks=squeeze(fallbacks),
-    )
+            recorder.updated(j, event, correction)
+        recorder.filtered(j, mean, cov)
+    fallbacks = np.zeros(problem.runs, dtype=int) if sqrt_fallbacks is None else sqrt_fallbacks()
+    return recorder.result(name, settings, fallbacks)
 
 
-def _squeezer(batch: bool) -> Callable[[NDArray], NDArray]:
+def _identity(cov: NDArray) -> NDArray:
+    return np.broadcast_to(np.eye(cov.shape[-1]), cov.shape)
+
+
+def _squeezer(batch: bool) -> Callable[[NDArray | None], NDArray | None]:
     """Drop the runs axis of a single run's arrays."""
     if batch:
         return lambda array: array
-    return lambda array: array[0]
+    return lambda array: None if array is None else array[0]
+
+
+class _Recorder:
+    """The arrays a forward pass fills, for one filter run over stacked runs."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        store: Store,
+        keeps_transition: bool,
+        runs: int | None = None,
+        batch: bool | None = None,
+    ) -> None:
+        self.problem = problem
+        self.batch = problem.batch if batch is None else batch
+        runs = problem.runs if runs is None else runs
+        na = problem.augmented_size
+        count = len(problem.timeline.events)
+        width = problem.timeline.max_records
+        self.every = store == "all"
+        shape = (runs, count) if self.every else (runs, 0)
+        self.predicted_mean = np.empty((*shape, na))
+        self.predicted_cov = np.empty((*shape, na, na))
+        self.filtered_mean = np.empty((*shape, na))
+        self.filtered_cov = np.empty((*shape, na, na))
+        self.cross_cov = np.zeros((*shape, na, na))
+        self.transition = np.empty((*shape, na, na)) if keeps_transition else None
+        grid = problem.timeline.grid_events
+        self.grid_slot = np.full(count, -1)
+        self.grid_slot[grid] = np.arange(grid.size)
+        self.grid_mean = np.empty((runs, grid.size, na))
+        self.grid_cov = np.empty((runs, grid.size, na, na))
+        self.innovation = np.full((runs, count, width), np.nan)
+        self.innovation_cov = np.zeros((runs, count, width, width))
+        self.used = np.zeros((runs, count, width), dtype=bool)
+        self.rejected = np.zeros((runs, count, width), dtype=bool)
+        self.nis = np.zeros((runs, count))
+        self.log_likelihood = np.zeros((runs, count))
+        self.sensors = np.full((count, width), "", dtype="<U8")
+
+    def decide(self, values: NDArray, innovation: NDArray, innovation_cov: NDArray):
+        return select_samples(values, innovation, innovation_cov, self.problem.gate_threshold)
+
+    def predicted(self, j: int, prediction: Prediction) -> None:
+        if self.every:
+            self.predicted_mean[:, j] = prediction.mean
+            self.predicted_cov[:, j] = prediction.cov
+            self.cross_cov[:, j] = prediction.cross_cov
+            if self.transition is not None:
+                self.transition[:, j] = prediction.transition
+
+    def updated(self, j: int, event: Event, correction: Correction) -> None:
+        size = event.records.size
+        self.innovation[:, j, :size] = correction.innovation
+        self.innovation_cov[:, j, :size, :size] = correction.innovation_cov
+        self.used[:, j, :size] = correction.used
+        self.rejected[:, j, :size] = correction.rejected
+        self.nis[:, j] = correction.nis
+        self.log_likelihood[:, j] = correction.log_likelihood
+        self.sensors[j, :size] = event.sensors
+
+    def filtered(self, j: int, mean: NDArray, cov: NDArray) -> None:
+        if self.every:
+            self.filtered_mean[:, j] = mean
+            self.filtered_cov[:, j] = cov
+        slot = self.grid_slot[j]
+        if slot >= 0:
+            self.grid_mean[:, slot] = mean
+            self.grid_cov[:, slot] = cov
+
+    def events(self, squeeze: Callable) -> Events:
+        timeline = self.problem.timeline
+        kept = (lambda a: squeeze(a)) if self.every else (lambda a: None)
+        return Events(
+            time=timeline.times,
+            fresh_noise=timeline.fresh_noise,
+            sensors=self.sensors,
+            predicted_mean=kept(self.predicted_mean),
+            predicted_cov=kept(self.predicted_cov),
+            filtered_mean=kept(self.filtered_mean),
+            filtered_cov=kept(self.filtered_cov),
+            cross_cov=kept(self.cross_cov),
+            transition=None if self.transition is None else kept(self.transition),
+            innovation=squeeze(self.innovation),
+            innovation_cov=squeeze(self.innovation_cov),
+            used=squeeze(self.used),
+            rejected=squeeze(self.rejected),
+            nis=squeeze(self.nis),
+            dof=squeeze(self.used.sum(axis=-1)),
+            log_likelihood=squeeze(self.log_likelihood),
+        )
+
+    def result(self, name: str, settings: dict[str, Any], fallbacks: NDArray) -> FilterResult:
+        problem = self.problem
+        squeeze = _squeezer(self.batch)
+        n = problem.system.state_size
+        return FilterResult(
+            name=name,
+            scenario=problem.scenario,
+            settings=settings,
+            t=problem.scenario.grid,
+            x=squeeze(self.grid_mean[:, :, :n]),
+            P=squeeze(self.grid_cov[:, :, :n, :n]),
+            grid_events=problem.timeline.grid_events,
+            events=self.events(squeeze),
+            sqrt_fallbacks=squeeze(fallbacks),
+        )
+
+
+class _MixtureRecorder(_Recorder):
+    """The mixtures of ``groups``' components, formed event by event.
+
+    Its own arrays are the mixtures' (one per run of the original problem); the
+    components' run is kept by ``components`` when every event is stored.
+    """
+
+    def __init__(
+        self, problem: Problem, store: Store, groups: Groups, components: _Recorder | None
+    ) -> None:
+        super().__init__(problem, store, False, runs=groups.runs, batch=groups.batch)
+        self.cross_cov = None
+        self.groups = groups
+        self.components = components
+        count = len(problem.timeline.events)
+        self.log_weights = np.tile(np.log(groups.weights), (groups.runs, 1))
+        self.weights = np.empty((groups.runs, groups.weights.size, count))
+        self.angles = tuple(problem.system.angle_states)
+
+    def _split(self, array: NDArray) -> NDArray:
+        return array.reshape(self.groups.runs, self.groups.weights.size, *array.shape[1:])
+
+    def _normalised(self) -> NDArray:
+        return np.exp(self.log_weights - logsumexp(self.log_weights, axis=1, keepdims=True))
+
+    def decide(self, values: NDArray, innovation: NDArray, innovation_cov: NDArray):
+        return self.groups.select(
+            values,
+            innovation,
+            innovation_cov,
+            self.log_weights.ravel(),
+            self.problem.gate_threshold,
+        )
+
+    def predicted(self, j: int, prediction: Prediction) -> None:
+        if self.components is not None:
+            self.components.predicted(j, prediction)
+        if self.every:
+            mean, cov = merge(
+                self._normalised(), self._split(prediction.mean), self._split(prediction.cov),
+                self.angles,
+            )  # fmt: skip
+            self.predicted_mean[:, j] = mean
+            self.predicted_cov[:, j] = cov
+
+    def updated(self, j: int, event: Event, correction: Correction) -> None:
+        if self.components is not None:
+            self.components.updated(j, event, correction)
+        size = event.records.size
+        predictive = self._normalised()[:, :, None]
+        used = self._split(correction.used).all(axis=1)
+        innovation = np.where(used[:, None], self._split(correction.innovation), 0.0)
+        mean = np.sum(predictive * innovation, axis=1)
+        deviations = innovation - mean[:, None]
+        spread = deviations[..., :, None] * deviations[..., None, :]
+        cov = np.sum(
+            predictive[..., None] * (self._split(correction.innovation_cov) + spread), axis=1
+        )
+        both = used[:, :, None] & used[:, None, :]
+        cov = np.where(both, cov, 0.0)
+        solvable = cov + np.where(used, 0.0, 1.0)[:, :, None] * np.eye(size)
+        self.innovation[:, j, :size] = np.where(used, mean, np.nan)
+        self.innovation_cov[:, j, :size, :size] = cov
+        self.used[:, j, :size] = used
+        self.rejected[:, j, :size] = self._split(correction.rejected).any(axis=1)
+        self.nis[:, j] = np.sum(mean * np.linalg.solve(solvable, mean[..., None])[..., 0], axis=1)
+        component_log_likelihood = self._split(correction.log_likelihood)
+        self.log_likelihood[:, j] = logsumexp(
+            self.log_weights
+            - logsumexp(self.log_weights, axis=1, keepdims=True)
+            + component_log_likelihood,
+            axis=1,
+        )
+        self.log_weights = self.log_weights + component_log_likelihood
+        self.sensors[j, :size] = event.sensors
+
+    def filtered(self, j: int, mean: NDArray, cov: NDArray) -> None:
+        if self.components is not None:
+            self.components.filtered(j, mean, cov)
+        weights = self._normalised()
+        self.weights[:, :, j] = weights
+        slot = self.grid_slot[j]
+        if self.every or slot >= 0:
+            mixed_mean, mixed_cov = merge(weights, self._split(mean), self._split(cov), self.angles)
+            super().filtered(j, mixed_mean, mixed_cov)
+
+    def result(self, name: str, settings: dict[str, Any], fallbacks: NDArray) -> FilterResult:
+        squeeze = _squeezer(self.groups.batch)
+        components = None
+        if self.components is not None:
+            components = self.components.result(name, settings, fallbacks)
+        mixed = super().result(
+            name,
+            {**settings, "components": self.groups.weights.size},
+            self._split(fallbacks).sum(axis=1),
+        )
+        return FilterResult(
+            name=mixed.name,
+            scenario=mixed.scenario,
+            settings=mixed.settings,
+            t=mixed.t,
+            x=mixed.x,
+            P=mixed.P,
+            grid_events=mixed.grid_events,
+            events=mixed.events,
+            sqrt_fallbacks=mixed.sqrt_fallbacks,
+            components=components,
+            weights=squeeze(self.weights),
+        )

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from scipy.special import logsumexp
 
 from agv.filters.gaussian import symmetrize, wrap
-from agv.filters.result import Events, FilterResult
+from agv.filters.result import FilterResult
 from agv.measurements import Measurements
 
 #: The state that :func:`split` divides: the heading theta.
@@ -82,10 +82,12 @@ def split(
 @dataclass(frozen=True, eq=False)
 class Groups:
     """How a batch of filter runs forms Gaussian sums: ``runs`` mixtures of ``K``
-    components each, run-major (component ``c`` of run ``r`` is entry ``r K + c``)."""
+    components each, run-major (component ``c`` of run ``r`` is entry ``r K + c``), with
+    their prior weights; ``batch`` tells whether the mixtures are a batch themselves."""
 
     runs: int
     weights: NDArray[np.float64]
+    batch: bool
 
     def select(
         self,
@@ -139,7 +141,8 @@ def gaussian_sum(
     Returns
     -------
     FilterResult
-        The mixture's moments, with the components' own result and their weights.
+        The mixture's moments, with the components' weights after every event (and the
+        components' own run, if every event is stored).
     """
     P0 = np.array(scenario.P0 if P0 is None else P0, dtype=float)
     means, weights, std = split(components)
@@ -157,27 +160,13 @@ def gaussian_sum(
         measurements.sensors,
         np.repeat(values.reshape(runs, -1), components, axis=0),
     )
-    result = estimator(
+    return estimator(
         stacked,
         scenario,
         component_x0.reshape(runs * components, -1),
         P0=symmetrize(component_P0),
-        groups=Groups(runs, weights),
+        groups=Groups(runs, weights, batch),
         **settings,
-    )
-    return mix(result, weights, runs, batch, {**settings, "components": components})
-
-
-def _log_weights(events: Events, prior: NDArray, runs: int) -> tuple[NDArray, NDArray]:
-    """Log of the predictive and filtered weights of every component at every event,
-    shape (R, K, J), each normalised over the components."""
-    count = prior.size
-    log_likelihood = events.log_likelihood.reshape(runs, count, -1)
-    filtered = np.log(prior)[None, :, None] + np.cumsum(log_likelihood, axis=-1)
-    predictive = filtered - log_likelihood
-    return (
-        predictive - logsumexp(predictive, axis=1, keepdims=True),
-        filtered - logsumexp(filtered, axis=1, keepdims=True),
     )
 
 
@@ -209,81 +198,3 @@ def merge(
     spread = deviations[..., :, None] * deviations[..., None, :]
     cov = np.sum(weights[..., None, None] * (covs + spread), axis=1)
     return mean, symmetrize(cov)
-
-
-def mix(
-    result: FilterResult, prior: NDArray, runs: int, batch: bool, settings: dict[str, Any]
-) -> FilterResult:
-    """The mixture of a batch of ``runs x K`` component results with prior weights ``prior``."""
-    count = prior.size
-    events = result.events
-    angles = tuple(result.settings.get("angle_states", ()))
-    log_predictive, log_filtered = _log_weights(events, prior, runs)
-    predictive, filtered = np.exp(log_predictive), np.exp(log_filtered)
-
-    def split_axis(array: NDArray) -> NDArray:
-        return array.reshape(runs, count, *array.shape[1:])
-
-    predicted_mean, predicted_cov = merge(
-        predictive, split_axis(events.predicted_mean), split_axis(events.predicted_cov), angles
-    )
-    filtered_mean, filtered_cov = merge(
-        filtered, split_axis(events.filtered_mean), split_axis(events.filtered_cov), angles
-    )
-    innovation, innovation_cov, used, nis = _mixture_innovations(events, predictive, runs, count)
-    rejected = split_axis(events.rejected).any(axis=1)
-    log_likelihood = logsumexp(log_predictive + split_axis(events.log_likelihood), axis=1)
-    n = result.x.shape[-1]
-    grid = result.grid_events
-    squeeze = (lambda a: a) if batch else (lambda a: a[0])
-    mixed_events = Events(
-        time=events.time,
-        fresh_noise=events.fresh_noise,
-        sensors=events.sensors,
-        predicted_mean=squeeze(predicted_mean),
-        predicted_cov=squeeze(predicted_cov),
-        filtered_mean=squeeze(filtered_mean),
-        filtered_cov=squeeze(filtered_cov),
-        cross_cov=None,
-        transition=None,
-        innovation=squeeze(innovation),
-        innovation_cov=squeeze(innovation_cov),
-        used=squeeze(used),
-        rejected=squeeze(rejected),
-        nis=squeeze(nis),
-        dof=squeeze(used.sum(axis=-1)),
-        log_likelihood=squeeze(log_likelihood),
-    )
-    return FilterResult(
-        name=result.name,
-        scenario=result.scenario,
-        settings={**result.settings, **settings},
-        t=result.t,
-        x=squeeze(filtered_mean[:, grid, :n]),
-        P=squeeze(filtered_cov[:, grid, :n, :n]),
-        grid_events=grid,
-        events=mixed_events,
-        sqrt_fallbacks=squeeze(result.sqrt_fallbacks.reshape(runs, count).sum(axis=1)),
-        components=result,
-        weights=squeeze(filtered),
-    )
-
-
-def _mixture_innovations(
-    events: Events, predictive: NDArray, runs: int, count: int
-) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """The innovation of the mixture's moment-matched prediction, its covariance, the
-    samples every component used, and the NIS over those."""
-    innovation = events.innovation.reshape(runs, count, *events.innovation.shape[1:])
-    cov = events.innovation_cov.reshape(runs, count, *events.innovation_cov.shape[1:])
-    used = events.used.reshape(runs, count, *events.used.shape[1:]).all(axis=1)
-    values = np.where(used[:, None], innovation, 0.0)
-    mean = np.sum(predictive[..., None] * values, axis=1)
-    deviations = values - mean[:, None]
-    spread = deviations[..., :, None] * deviations[..., None, :]
-    mixed = np.sum(predictive[..., None, None] * (cov + spread), axis=1)
-    both = used[..., :, None] & used[..., None, :]
-    width = used.shape[-1]
-    solvable = np.where(both, mixed, 0.0) + np.where(used, 0.0, 1.0)[..., None] * np.eye(width)
-    nis = np.einsum("rjk,rjk->rj", mean, np.linalg.solve(solvable, mean[..., None])[..., 0])
-    return np.where(used, mean, np.nan), np.where(both, mixed, 0.0), used, nis

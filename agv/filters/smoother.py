@@ -61,7 +61,12 @@ def _smooth(result: FilterResult, name: str, filters: tuple[str, ...]) -> Smooth
         raise TypeError(f"result must be a FilterResult, got {type(result).__name__}")
     if result.name not in filters:
         raise ValueError(f"{name} smooths the results of {filters}, got one of {result.name!r}")
-    if result.components is not None:
+    if result.events.filtered_mean is None and result.components is None:
+        raise ValueError(
+            f"{name} needs every event's moments: run the filter with store='all' "
+            "(this result kept only the grid's)"
+        )
+    if result.settings.get("components", 1) > 1:
         return _smooth_mixture(result, name, filters)
     events = result.events
     batch = result.runs is not None

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from agv._checks import positive, real
 from agv.filters import mixture
-from agv.filters.forward import Decide, Prediction, forward
+from agv.filters.forward import Decide, Prediction, Store, check_store, forward
 from agv.filters.gaussian import Correction, correct, square_root, wrap
 from agv.filters.problem import Problem, prepare
 from agv.filters.result import FilterResult
@@ -56,6 +56,7 @@ def ukf(
     slips: Collection[str] = (),
     gate: float | None = None,
     components: int = 1,
+    store: Store = "all",
     system: System | None = None,
 ) -> FilterResult:
     """Unscented Kalman filter of one run or of a batch of runs.
@@ -64,8 +65,8 @@ def ukf(
     ----------
     measurements, scenario, x0, P0, method, timing, variant, slips, gate, system
         As for :func:`agv.filters.ekf`.
-    components : int
-        Gaussian-sum components of the prior, as for :func:`agv.filters.ekf`.
+    components, store
+        As for :func:`agv.filters.ekf`.
     alpha, beta, kappa : float
         The scaled unscented transform's parameters (:func:`agv.unscented.unscented_weights`);
         the defaults are the report's.
@@ -85,7 +86,15 @@ def ukf(
     real(beta, "beta")
     real(kappa, "kappa")
     options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
-    options |= {"gate": gate, "system": system, "alpha": alpha, "beta": beta, "kappa": kappa}
+    check_store(store)
+    options |= {
+        "store": store,
+        "gate": gate,
+        "system": system,
+        "alpha": alpha,
+        "beta": beta,
+        "kappa": kappa,
+    }
     if mixture.split(components)[0].size > 1:
         return mixture.gaussian_sum(_run, measurements, scenario, x0, P0, components, options)
     return _run(measurements, scenario, x0, P0=P0, groups=None, **options)
@@ -107,6 +116,7 @@ def _run(
     gate: float | None,
     system: System | None,
     groups: mixture.Groups | None,
+    store: Store,
 ) -> FilterResult:
     """The UKF of :func:`ukf` on a single Gaussian prior (per run, or per component of
     ``groups``)."""
@@ -155,6 +165,7 @@ def _run(
         keeps_transition=False,
         sqrt_fallbacks=lambda: fallbacks.copy(),
         groups=groups,
+        store=store,
     )
 
 
