@@ -4,7 +4,7 @@ Every function works on arrays with any leading axes (runs of a batch, configura
 states ``(..., K, 6)`` on the scenario's grid, as :class:`agv.simulation.Run` and the
 filters' results give them, so that an error is ``estimate - truth`` with no interpolation.
 The two angles (heading and steering) are compared on the circle: their errors are
-wrapped into ``[-pi, pi)``.
+wrapped into ``[-pi, pi]``.
 """
 
 from __future__ import annotations

@@ -2,16 +2,18 @@
 
 Each is a function of (measurements, scenario, initial mean, settings) that returns a
 result object (:mod:`agv.filters.result`); the same call filters one run or a batch of
-runs of one scenario. :mod:`agv.filters.timeline` says when the filters predict and update,
+runs of one scenario. :mod:`agv.filters.extended` and :mod:`agv.filters.unscented` hold
+the two filters, :mod:`agv.filters.smoother` the smoothers, :mod:`agv.filters.mixture` the
+Gaussian sums, :mod:`agv.filters.timeline` when they predict and update, and
 :mod:`agv.filters.system` what model they use.
 """
 
-from agv.filters.ekf import ekf
+from agv.filters.extended import ekf
 from agv.filters.result import Events, FilterResult, SmootherResult
 from agv.filters.smoother import rts, urts
 from agv.filters.system import SLIPS, AgvSystem, LinearSystem
 from agv.filters.timeline import TIMINGS, build_timeline
-from agv.filters.ukf import ukf
+from agv.filters.unscented import ukf
 
 __all__ = [
     "SLIPS",

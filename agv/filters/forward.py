@@ -24,9 +24,8 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.special import logsumexp
 
-from agv.filters.gaussian import Correction, select_samples
+from agv.filters.gaussian import Correction, log_sum_exp, select_samples
 from agv.filters.mixture import Groups, merge
 from agv.filters.problem import Problem
 from agv.filters.result import Events, FilterResult
@@ -280,7 +279,7 @@ class _MixtureRecorder(_Recorder):
         return array.reshape(self.groups.runs, self.groups.weights.size, *array.shape[1:])
 
     def _normalised(self) -> NDArray:
-        return np.exp(self.log_weights - logsumexp(self.log_weights, axis=1, keepdims=True))
+        return np.exp(self.log_weights - log_sum_exp(self.log_weights, axis=1))
 
     def decide(self, values: NDArray, innovation: NDArray, innovation_cov: NDArray):
         return self.groups.select(
@@ -324,12 +323,8 @@ class _MixtureRecorder(_Recorder):
         self.rejected[:, j, :size] = self._split(correction.rejected).any(axis=1)
         self.nis[:, j] = np.sum(mean * np.linalg.solve(solvable, mean[..., None])[..., 0], axis=1)
         component_log_likelihood = self._split(correction.log_likelihood)
-        self.log_likelihood[:, j] = logsumexp(
-            self.log_weights
-            - logsumexp(self.log_weights, axis=1, keepdims=True)
-            + component_log_likelihood,
-            axis=1,
-        )
+        log_predictive = self.log_weights - log_sum_exp(self.log_weights, axis=1)
+        self.log_likelihood[:, j] = log_sum_exp(log_predictive + component_log_likelihood, 1)[:, 0]
         self.log_weights = self.log_weights + component_log_likelihood
         self.sensors[j, :size] = event.sensors
 

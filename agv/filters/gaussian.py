@@ -15,8 +15,17 @@ from numpy.typing import NDArray
 
 
 def wrap(angle: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Angles brought into ``[-pi, pi)``."""
-    return (angle + np.pi) % (2 * np.pi) - np.pi
+    """Angles brought into ``[-pi, pi]`` by whole turns (the nearest one)."""
+    return angle - _TURN * np.round(angle / _TURN)
+
+
+_TURN = 2 * np.pi
+
+
+def log_sum_exp(values: NDArray[np.float64], axis: int) -> NDArray[np.float64]:
+    """``log(sum(exp(values)))`` along ``axis`` (kept), without overflow."""
+    largest = np.max(values, axis=axis, keepdims=True)
+    return largest + np.log(np.sum(np.exp(values - largest), axis=axis, keepdims=True))
 
 
 def wrap_columns(values: NDArray[np.float64], columns: tuple[int, ...]) -> NDArray[np.float64]:

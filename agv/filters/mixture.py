@@ -27,9 +27,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.special import logsumexp
 
-from agv.filters.gaussian import symmetrize, wrap
+from agv.filters.gaussian import log_sum_exp, symmetrize, wrap
 from agv.filters.result import FilterResult
 from agv.measurements import Measurements
 
@@ -105,7 +104,7 @@ class Groups:
         if np.isinf(threshold):
             return present, np.zeros_like(present)
         log_w = log_weights.reshape(self.runs, count)
-        w = np.exp(log_w - logsumexp(log_w, axis=1, keepdims=True))[:, :, None]
+        w = np.exp(log_w - log_sum_exp(log_w, axis=1))[:, :, None]
         nu = np.where(present, innovation, 0.0).reshape(self.runs, count, -1)
         variance = np.diagonal(innovation_cov, axis1=-2, axis2=-1).reshape(nu.shape)
         mean = np.sum(w * nu, axis=1)
