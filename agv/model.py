@@ -280,13 +280,11 @@ class Dynamics:
         self, x: NDArray[np.float64], u: NDArray[np.float64], dt: float, method: Method
     ) -> NDArray[np.float64]:
         """One step of length ``dt`` with the torques ``u`` held, shape (N, 6)."""
-        if method == "euler":
-            return x + dt * self.f(x, u)
-        k1 = self.f(x, u)
-        k2 = self.f(x + dt / 2 * k1, u)
-        k3 = self.f(x + dt / 2 * k2, u)
-        k4 = self.f(x + dt * k3, u)
-        return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if x.shape[0] == 1:
+            return _one_step(lambda state: self.f(state, u), x, dt, method)
+        # A stack is stepped in the layout of the generated code: one row per state.
+        code, torque = self._code("f-numpy"), u.T
+        return _one_step(lambda state: code(*state, *torque), x.T, dt, method).T
 
     def step_jacobians(
         self, x: NDArray[np.float64], u: NDArray[np.float64], dt: float, method: Method
@@ -313,6 +311,17 @@ class Dynamics:
 
 
 _IDENTITY = np.eye(6)
+
+
+def _one_step(f: Callable, x: NDArray, dt: float, method: Method) -> NDArray:
+    """Forward Euler or classical Runge-Kutta for ``x' = f(x)``, in ``x``'s own layout."""
+    if method == "euler":
+        return x + dt * f(x)
+    k1 = f(x)
+    k2 = f(x + dt / 2 * k1)
+    k3 = f(x + dt / 2 * k2)
+    k4 = f(x + dt * k3)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def _as_array(value: ArrayLike, name: str, size: int) -> NDArray[np.float64]:
@@ -504,8 +513,9 @@ def _check_sensors(sensor_names: Sequence[str]) -> tuple[str, ...]:
 
 
 @cache
-def _sensor_code(psi_slip: bool, how: str) -> Callable:
-    """Generated outputs of the four sensors and their Jacobian rows (4 + 24 entries)."""
+def _sensor_code(psi_slip: bool, how: str, rows: bool = True) -> Callable:
+    """Generated outputs of the four sensors, with their Jacobian rows (4 + 24 entries)
+    unless ``rows`` is false."""
     from agv import codegen
     from agv import symbolic as sym
 
@@ -513,8 +523,8 @@ def _sensor_code(psi_slip: bool, how: str) -> Callable:
     if psi_slip:
         outputs = {**outputs, "psi": sym.psi_dot}
     values = [outputs[name] for name in SENSOR_NAMES]
-    rows = [value.diff(state) for value in values for state in sym.STATE]
-    return codegen.generate(list(sym.STATE), [*values, *rows], how, "sensors")
+    jacobian = [value.diff(state) for value in values for state in sym.STATE] if rows else []
+    return codegen.generate(list(sym.STATE), [*values, *jacobian], how, "sensors")
 
 
 @dataclass(frozen=True)
@@ -547,6 +557,12 @@ class Sensors:
         else:
             entries = _sensor_code(self.psi_slip, "numpy")(*x.T).T
         return entries[:, :4], entries[:, 4:].reshape(-1, 4, 6)
+
+    def outputs(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """All four outputs, shape (N, 4), without the Jacobian."""
+        if x.shape[0] == 1:
+            return np.array(_sensor_code(self.psi_slip, "math", False)(*x[0].tolist()))[None]
+        return _sensor_code(self.psi_slip, "numpy", False)(*x.T).T
 
 
 def _sensor_columns(x: ArrayLike, sensor_names: Sequence[str]):

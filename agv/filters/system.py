@@ -114,8 +114,7 @@ class AgvSystem:
 
     def measure(self, x: NDArray, sensors: tuple[str, ...]) -> NDArray:
         """Outputs of ``sensors``, shape (N, len(sensors))."""
-        outputs, _ = self._sensors.outputs_and_rows(x)
-        return outputs[:, _columns(sensors)]
+        return self._sensors.outputs(x)[:, _columns(sensors)]
 
     def measurement_jacobian(self, x: NDArray, sensors: tuple[str, ...]) -> NDArray:
         """Rows of ``H`` for ``sensors``, shape (N, len(sensors), 6)."""

@@ -138,8 +138,10 @@ def _run(
     def sigma_points(mean: NDArray, cov: NDArray) -> tuple[NDArray, NDArray]:
         root, fallback = square_root(cov)
         fallbacks[:] += fallback
-        offsets = weights.spread * np.swapaxes(root, 1, 2)
-        offsets = np.concatenate([np.zeros_like(mean)[:, None], offsets, -offsets], axis=1)
+        size = mean.shape[1]
+        offsets = np.zeros((mean.shape[0], 2 * size + 1, size))
+        offsets[:, 1 : size + 1] = weights.spread * np.swapaxes(root, 1, 2)
+        offsets[:, size + 1 :] = -offsets[:, 1 : size + 1]
         return mean[:, None, :] + offsets, offsets
 
     settings = {
@@ -187,11 +189,11 @@ def weighted_moments(
     mean : numpy.ndarray, shape (R, d)
     deviations : numpy.ndarray, shape (R, 2 n + 1, d)
     """
-    mean = np.einsum("p,rpd->rd", weights.mean, points)
+    mean = weights.mean @ points
     if angles:
         centre = points[:, 0, angles]
         offsets = wrap(points[:, :, angles] - centre[:, None, :])
-        mean[:, angles] = centre + np.einsum("p,rpd->rd", weights.mean, offsets)
+        mean[:, angles] = centre + weights.mean @ offsets
     deviations = points - mean[:, None, :]
     if angles:
         deviations[:, :, angles] = wrap(deviations[:, :, angles])
