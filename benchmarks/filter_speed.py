@@ -40,11 +40,15 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import datetime
+import json
 import os
+import platform
 import pstats
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import peers
@@ -61,6 +65,21 @@ RATIOS = {
     "batch EKF: ekf-batch / ekf": ("ekf-batch", "ekf", 10.0),
     "batch UKF: ukf-batch / ukf": ("ukf-batch", "ukf", 10.0),
 }
+#: The ratios' names in the results file that the comparison chapter reads.
+RESULT_KEYS = dict(
+    zip(
+        RATIOS,
+        (
+            "ekf_machinery",
+            "ekf_end_to_end",
+            "ukf_machinery",
+            "batch_100_over_1_ekf",
+            "batch_100_over_1_ukf",
+        ),
+        strict=True,
+    )
+)
+RESULTS = Path(__file__).parent / "results" / "filters_speed.json"
 
 
 def contenders(seed: int, batch: int) -> dict[str, Callable[[], object]]:
@@ -88,14 +107,14 @@ def contenders(seed: int, batch: int) -> dict[str, Callable[[], object]]:
 
     calls: dict[str, Callable[[], object]] = {
         "build_timeline": schedule,
-        "ekf": lambda: filters.ekf(measurements, scenario, x0, gate=None),
+        "ekf": lambda: filters.ekf(measurements, scenario, x0, gate=None, components=1),
         "filterpy-ekf": lambda: peers.filterpy_ekf(schedule(), x0, P0, Q, package, augmented=True),
         "filterpy-ekf-hand": lambda: peers.filterpy_ekf(
             schedule(), x0, P0, Q, hand, augmented=True
         ),
     }
     if ukf is not None:
-        calls["ukf"] = lambda: ukf(measurements, scenario, x0, gate=None)
+        calls["ukf"] = lambda: ukf(measurements, scenario, x0, gate=None, components=1)
         calls["filterpy-ukf"] = lambda: peers.filterpy_ukf(schedule(), x0, P0, Q, package)
     for ours, peer in (
         ("ekf", "filterpy-ekf"),
@@ -116,10 +135,10 @@ def contenders(seed: int, batch: int) -> dict[str, Callable[[], object]]:
         runs = simulate_batch(scenario, range(seed, seed + batch), progress=False)
         print(f"simulated a batch of {batch} runs in {time.perf_counter() - started:.0f} s")
         stacked, starts = runs.measurements, runs.x0_estimate
-        calls["ekf-batch"] = lambda: filters.ekf(stacked, scenario, starts, gate=None)
+        calls["ekf-batch"] = lambda: filters.ekf(stacked, scenario, starts, gate=None, components=1)
         if ukf is not None:
-            calls["ukf-batch"] = lambda: ukf(stacked, scenario, starts, gate=None)
-        alone = filters.ekf(stacked.run(0), scenario, starts[0], gate=None)
+            calls["ukf-batch"] = lambda: ukf(stacked, scenario, starts, gate=None, components=1)
+        alone = filters.ekf(stacked.run(0), scenario, starts[0], gate=None, components=1)
         print(
             "ekf-batch, run 0, against that run alone: states differ by at most "
             f"{np.abs(calls['ekf-batch']().x[0] - alone.x).max():.1e}"
@@ -132,6 +151,41 @@ def timed(call: Callable[[], object]) -> tuple[float, float]:
     wall, cpu = time.perf_counter(), time.process_time()
     call()
     return time.perf_counter() - wall, time.process_time() - cpu
+
+
+def median_ratios(times: dict[str, list[float]]) -> dict[str, float]:
+    """The median, over the repeats, of each ratio within a repeat."""
+    return {
+        label: statistics.median(a / b for a, b in zip(times[top], times[bottom], strict=True))
+        for label, (top, bottom, _) in RATIOS.items()
+        if top in times and bottom in times
+    }
+
+
+def write_results(cpu: dict[str, list[float]], repeats: int) -> None:
+    """The CPU-time ratios, with when and where they were measured, for the book."""
+    ratios = median_ratios(cpu)
+    processor = next(
+        (line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+         if line.startswith("model name")),
+        platform.processor(),
+    )  # fmt: skip
+    RESULTS.parent.mkdir(exist_ok=True)
+    RESULTS.write_text(
+        json.dumps(
+            {
+                "date": datetime.date.today().isoformat(),
+                "machine": f"{os.cpu_count()} cores, {processor}, "
+                f"Python {platform.python_version()}",
+                "repeats": repeats,
+                "clock": "CPU time of the process (time.process_time), median ratio of repeats",
+                "ratios": {RESULT_KEYS[label]: round(value, 3) for label, value in ratios.items()},
+            },
+            indent=2,
+        )
+        + "\n"
+    )
+    print(f"wrote {RESULTS}")
 
 
 def report(times: dict[str, list[float]], kind: str) -> None:
@@ -185,6 +239,7 @@ def main() -> None:
     print(f"\n{args.repeats} interleaved repeats")
     report(wall, "wall-clock")
     report(cpu, "CPU (time.process_time)")
+    write_results(cpu, args.repeats)
     print(f"\nload average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 

@@ -23,7 +23,7 @@ def test_on_a_linear_model_the_bound_is_the_kalman_filters_covariance():
         measurements=batch,
     )
     bound = posterior_crb(truths, system=system)
-    kalman = filters.ekf(batch, scenario, np.stack([x0, x0]), system=system)
+    kalman = filters.ekf(batch, scenario, np.stack([x0, x0]), system=system, **filters.PLAIN)
     np.testing.assert_allclose(bound.runs_cov, kalman.P, rtol=1e-9, atol=1e-12)
     # The average of the two runs' information, inverted.
     information = np.linalg.inv(kalman.P).mean(axis=0)

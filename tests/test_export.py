@@ -136,8 +136,11 @@ def test_filter_and_smoother_results_round_trip(tmp_path, suffix):
     # Results of other modules: settings in a dict, an optional Jacobian that is None for
     # the UKF, event arrays of bool and of sensor names padded with "".
     short = simulate_many(_short_case(0.5), 2, 3, progress=False)
-    filtered = ekf(short.measurements, short.scenario, short.x0_estimate)
-    for result in (rts(filtered), ukf(short.measurements, short.scenario, short.x0_estimate)):
+    filtered = ekf(short.measurements, short.scenario, short.x0_estimate, components=1)
+    for result in (
+        rts(filtered),
+        ukf(short.measurements, short.scenario, short.x0_estimate, components=1),
+    ):
         export.save(tmp_path / f"result{suffix}", result)
         _assert_same(result, export.load(tmp_path / f"result{suffix}"))
 

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 import agv
 from agv import model
-from agv.filters import FilterResult, build_timeline, ekf, ukf
+from agv.filters import PLAIN, FilterResult, build_timeline, ekf, ukf
 from agv.simulation import Run
 
 TOLERANCE = 1e-9
@@ -87,7 +87,13 @@ def assert_equal_on_grid(
 
 def package_ekf(run: Run, **settings) -> FilterResult:
     return ekf(
-        run.measurements, run.scenario, run.x0_estimate, timing="tick", gate=None, **settings
+        run.measurements,
+        run.scenario,
+        run.x0_estimate,
+        timing="tick",
+        gate=None,
+        **settings,
+        components=1,
     )
 
 
@@ -164,7 +170,7 @@ def test_ekf_of_a_batch_equals_filterpy_run_by_run(scenario, run):
     other = agv.simulate(scenario, 4)
     batch = agv.measurements.Measurements.stack([run.measurements, other.measurements])
     x0 = np.stack([run.x0_estimate, other.x0_estimate])
-    result = ekf(batch, scenario, x0, timing="tick", gate=None)
+    result = ekf(batch, scenario, x0, timing="tick", gate=None, components=1)
     for index, single in enumerate((run, other)):
         means, covariances = peers.filterpy_ekf(
             tick_steps(single, batch.values[index]),
@@ -181,7 +187,7 @@ def test_ekf_equals_filterpy_with_the_augmented_state_in_exact_timing(scenario, 
     # Here the steps come from the package's own timeline: what is checked is the
     # filtering over it, with the step's noise in an eight-state filterpy EKF (the
     # benchmark's peer), at every event, not only on the grid.
-    result = ekf(run.measurements, scenario, run.x0_estimate, gate=None)
+    result = ekf(run.measurements, scenario, run.x0_estimate, gate=None, components=1)
     timeline = build_timeline(scenario, run.measurements, "exact")
     assert len(timeline.events) > run.t.size
     means, covariances = peers.filterpy_ekf(
@@ -205,7 +211,7 @@ def test_the_hand_typed_model_equals_the_package(scenario):
 @pytest.mark.parametrize("timing", ["tick", "exact"])
 def test_ukf_equals_filterpy(run, timing):
     scenario = run.scenario
-    result = ukf(run.measurements, scenario, run.x0_estimate, timing=timing)
+    result = ukf(run.measurements, scenario, run.x0_estimate, timing=timing, **PLAIN)
     if timing == "tick":
         steps = tick_steps(run)
     else:

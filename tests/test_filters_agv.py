@@ -44,7 +44,7 @@ def test_every_covariance_stays_symmetric_positive_definite(
     scenario, run, estimator, method, timing
 ):
     result = getattr(filters, estimator)(
-        run.measurements, scenario, run.x0_estimate, method=method, timing=timing
+        run.measurements, scenario, run.x0_estimate, method=method, timing=timing, **filters.PLAIN
     )
     smoothed = (filters.rts if estimator == "ekf" else filters.urts)(result)
     for cov in (result.events.predicted_cov, result.events.filtered_cov, smoothed.event_cov):
@@ -54,7 +54,7 @@ def test_every_covariance_stays_symmetric_positive_definite(
 
 
 def test_the_result_is_on_the_runs_grid(scenario, run):
-    result = filters.ekf(run.measurements, scenario, run.x0_estimate)
+    result = filters.ekf(run.measurements, scenario, run.x0_estimate, **filters.PLAIN)
     np.testing.assert_array_equal(result.t, run.t)
     assert result.x.shape == run.x.shape and result.P.shape == (*run.x.shape, 6)
     # The estimate at a grid time is the filtered moment of that time's event.
@@ -64,8 +64,8 @@ def test_the_result_is_on_the_runs_grid(scenario, run):
 
 
 def test_exact_timing_has_an_event_per_distinct_sample_time(scenario, run):
-    exact = filters.ekf(run.measurements, scenario, run.x0_estimate)
-    tick = filters.ekf(run.measurements, scenario, run.x0_estimate, timing="tick")
+    exact = filters.ekf(run.measurements, scenario, run.x0_estimate, **filters.PLAIN)
+    tick = filters.ekf(run.measurements, scenario, run.x0_estimate, timing="tick", **filters.PLAIN)
     assert exact.events.time.size == np.union1d(run.t, run.measurements.times).size
     np.testing.assert_array_equal(tick.events.time, run.t)
     # Every sample is used once in both.
@@ -78,7 +78,7 @@ def test_exact_timing_has_an_event_per_distinct_sample_time(scenario, run):
 )
 def test_over_twenty_seeds_smoothing_lowers_the_error(scenario, batch, estimator, smoother):
     runs, measurements, starts = batch
-    result = getattr(filters, estimator)(measurements, scenario, starts)
+    result = getattr(filters, estimator)(measurements, scenario, starts, **filters.PLAIN)
     smoothed = getattr(filters, smoother)(result)
     truth = np.stack([r.x for r in runs])
     filtered_rmse = np.sqrt(np.mean(errors(result.x, truth) ** 2, axis=(0, 1)))
@@ -99,9 +99,16 @@ def test_the_filters_converge_on_the_measured_states(scenario, batch):
 
 
 def test_the_report_slips_change_the_estimate(scenario, run):
-    plain = filters.ekf(run.measurements, scenario, run.x0_estimate, variant="report")
+    plain = filters.ekf(
+        run.measurements, scenario, run.x0_estimate, variant="report", **filters.PLAIN
+    )
     slipped = filters.ekf(
-        run.measurements, scenario, run.x0_estimate, variant="report", slips=("psi_dot", "ipy")
+        run.measurements,
+        scenario,
+        run.x0_estimate,
+        variant="report",
+        slips=("psi_dot", "ipy"),
+        **filters.PLAIN,
     )
     assert np.max(np.abs(plain.x - slipped.x)) > 1e-3
     assert slipped.settings["slips"] == ("ipy", "psi_dot")
@@ -115,8 +122,8 @@ def test_the_gate_rejects_a_gross_outlier_and_reports_it(scenario):
     index = np.flatnonzero((run.measurements.sensors == "d_a") & (run.measurements.times > 20))[0]
     values[index] += 3.0  # a 3 m reflection
     spoiled = Measurements(run.measurements.times, run.measurements.sensors, values)
-    gated = filters.ekf(spoiled, scenario, run.x0_estimate, gate=0.999)
-    ungated = filters.ekf(spoiled, scenario, run.x0_estimate)
+    gated = filters.ekf(spoiled, scenario, run.x0_estimate, gate=0.999, components=1)
+    ungated = filters.ekf(spoiled, scenario, run.x0_estimate, **filters.PLAIN)
     assert gated.events.rejected.sum() >= 1
     j = np.flatnonzero(gated.events.time == run.measurements.times[index])[0]
     column = list(gated.events.sensors[j]).index("d_a")
@@ -180,7 +187,7 @@ def test_the_gate_of_a_gaussian_sum_decides_for_the_whole_mixture(scenario, run)
     """On seed 3 the single gated EKF locks out good samples; the gated Gaussian sum, whose
     gate tests each sample against the mixture's predictive spread, does not, and every
     component uses the same samples."""
-    single = filters.ekf(run.measurements, scenario, run.x0_estimate, gate=0.999)
+    single = filters.ekf(run.measurements, scenario, run.x0_estimate, gate=0.999, components=1)
     mixture = filters.ekf(run.measurements, scenario, run.x0_estimate, gate=0.999, components=9)
     assert single.events.rejected.sum() > 100
     assert mixture.events.rejected.sum() < 0.01 * len(run.measurements)

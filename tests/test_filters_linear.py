@@ -45,7 +45,7 @@ def case(request):
 
 def run(case, estimator):
     options = {"timing": case["timing"], "gate": None, "system": case["system"]}
-    return estimator(*case["args"], **options)
+    return estimator(*case["args"], **options, components=1)
 
 
 @pytest.mark.parametrize("estimator", [filters.ekf, filters.ukf], ids=["ekf", "ukf"])
@@ -88,7 +88,7 @@ def test_a_sample_missing_in_one_run_of_a_batch_is_skipped_in_that_run_only(esti
     values = np.stack([measurements.values, measurements.values + 0.1])
     values[0, [3, 10, 11]] = np.nan  # missing in run 0 only
     batch = Measurements(measurements.times, measurements.sensors, values)
-    result = estimator(batch, scenario, np.stack([x0, -x0]), gate=None, system=system)
+    result = estimator(batch, scenario, np.stack([x0, -x0]), gate=None, system=system, components=1)
     for r, start in enumerate((x0, -x0)):
         reference = (system, scenario, batch.run(r), start, exact_maps, measurements.times)
         mean, cov = batch_posterior(*reference, scenario.grid[-1])
@@ -104,7 +104,7 @@ def test_a_sample_missing_in_one_run_of_a_batch_is_skipped_in_that_run_only(esti
 @pytest.mark.parametrize("estimator", [filters.ekf, filters.ukf], ids=["ekf", "ukf"])
 def test_the_events_log_likelihoods_add_up_to_the_data_likelihood(estimator, exact_maps):
     system, scenario, measurements, x0 = linear_case()
-    result = estimator(measurements, scenario, x0, system=system)
+    result = estimator(measurements, scenario, x0, system=system, **filters.PLAIN)
     expected = marginal_log_likelihood(system, scenario, measurements, x0, exact_maps)
     assert result.events.log_likelihood.sum() == pytest.approx(expected, rel=1e-10)
 
@@ -128,7 +128,7 @@ def test_a_gaussian_sum_weighs_its_components_by_their_exact_evidence(estimator,
     weighted posterior means."""
     system, scenario, measurements, x0 = linear_case()
     count = 3
-    result = estimator(measurements, scenario, x0, system=system, components=count)
+    result = estimator(measurements, scenario, x0, system=system, components=count, gate=None)
     means, prior, std = filters.mixture.split(count)
     P0 = scenario.P0
     sigma = np.sqrt(P0[2, 2])

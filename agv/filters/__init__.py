@@ -9,6 +9,7 @@ Gaussian sums, :mod:`agv.filters.timeline` when they predict and update, and
 """
 
 from agv.filters.extended import ekf
+from agv.filters.presets import COMPONENTS, GATE, PLAIN, REPORT
 from agv.filters.result import Events, FilterResult, SmootherResult
 from agv.filters.smoother import rts, urts
 from agv.filters.system import SLIPS, AgvSystem, LinearSystem
@@ -16,6 +17,10 @@ from agv.filters.timeline import TIMINGS, build_timeline
 from agv.filters.unscented import ukf
 
 __all__ = [
+    "COMPONENTS",
+    "GATE",
+    "PLAIN",
+    "REPORT",
     "SLIPS",
     "TIMINGS",
     "AgvSystem",

@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from agv.filters import mixture
 from agv.filters.forward import Decide, Prediction, Store, check_store, forward
 from agv.filters.gaussian import Correction, correct, symmetrize, wrap_columns
+from agv.filters.presets import COMPONENTS, GATE
 from agv.filters.problem import Problem, prepare
 from agv.filters.result import FilterResult
 from agv.filters.system import Method, System
@@ -48,8 +49,8 @@ def ekf(
     timing: Timing = "exact",
     variant: Variant = "derived",
     slips: Collection[str] = (),
-    gate: float | None = None,
-    components: int = 1,
+    gate: float | None = GATE,
+    components: int = COMPONENTS,
     store: Store = "all",
     iterations: int = 1,
     system: System | None = None,
@@ -82,10 +83,13 @@ def ekf(
     gate : float or None
         Probability of the chi-square gate on each sample's innovation: a sample outside
         ``chi2.ppf(gate, 1)`` of its innovation variance is rejected (and reported in the
-        result); ``None`` (the default) uses every sample.
+        result); ``None`` uses every sample. On by default (:data:`~agv.filters.presets.GATE`).
     components : int
         Gaussian-sum components of the prior, split along the heading
-        (:mod:`agv.filters.mixture`); 1 is a single Gaussian.
+        (:mod:`agv.filters.mixture`); 1 is a single Gaussian. The default,
+        :data:`~agv.filters.presets.COMPONENTS`, is the Monte Carlo chapter's recommended
+        configuration; ``**agv.filters.PLAIN`` gives the plain, ungated filter and
+        ``**agv.filters.REPORT`` the report's configuration.
     store : {"all", "grid"}
         Keep every event's moments (what a smoother needs), or only those at the grid
         times and the innovations (a Monte Carlo evaluation, in a fraction of the memory).

@@ -29,8 +29,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agv.filters.gaussian import log_sum_exp, symmetrize, wrap
+from agv.filters.problem import initial_covariance, initial_means
 from agv.filters.result import FilterResult
 from agv.measurements import Measurements
+from agv.scenario import Scenario
 
 #: The state that :func:`split` divides: the heading theta.
 SPLIT_STATE = 2
@@ -117,7 +119,7 @@ class Groups:
 def gaussian_sum(
     estimator: Callable[..., FilterResult],
     measurements: Measurements,
-    scenario: Any,
+    scenario: Scenario,
     x0: NDArray[np.float64],
     P0: NDArray[np.float64] | None,
     components: int,
@@ -143,7 +145,12 @@ def gaussian_sum(
         The mixture's moments, with the components' weights after every event (and the
         components' own run, if every event is stored).
     """
-    P0 = np.array(scenario.P0 if P0 is None else P0, dtype=float)
+    if not isinstance(measurements, Measurements):
+        raise TypeError(f"measurements must be a Measurements, got {type(measurements).__name__}")
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+    n = scenario.x0.size
+    P0 = scenario.P0 if P0 is None else initial_covariance(P0, n)
     means, weights, std = split(components)
     sigma = np.sqrt(P0[SPLIT_STATE, SPLIT_STATE])
     # The prior's heading variance, minus what the components' means now carry.
@@ -152,7 +159,7 @@ def gaussian_sum(
     values = np.asarray(measurements.values)
     batch = values.ndim == 2
     runs = values.shape[0] if batch else 1
-    starts = np.broadcast_to(np.asarray(x0, dtype=float), (runs, x0.shape[-1]))
+    starts = initial_means(x0, runs, n, batch)
     component_x0 = starts[:, None, :] + (sigma * means)[None, :, None] * direction
     stacked = Measurements(
         measurements.times,

@@ -96,8 +96,8 @@ def prepare(
     n = system.state_size
     values = measurements.values.reshape(-1, len(measurements))
     runs = values.shape[0]
-    x0 = _initial_means(x0, runs, n, measurements.runs is not None)
-    P0 = scenario.P0 if P0 is None else _initial_covariance(P0, n)
+    x0 = initial_means(x0, runs, n, measurements.runs is not None)
+    P0 = scenario.P0 if P0 is None else initial_covariance(P0, n)
     Q = np.asarray(scenario.input_noise_cov, dtype=float)
     if Q.shape != (system.noise_size,) * 2:
         raise ValueError(
@@ -123,7 +123,8 @@ def prepare(
     )
 
 
-def _initial_means(x0: ArrayLike, runs: int, n: int, batch: bool) -> NDArray[np.float64]:
+def initial_means(x0: ArrayLike, runs: int, n: int, batch: bool) -> NDArray[np.float64]:
+    """``x0`` checked and broadcast to one mean per run, shape (runs, n)."""
     array = np.asarray(x0, dtype=float) if not isinstance(x0, str) else None
     if array is None or array.ndim not in (1, 2):
         raise ValueError(f"x0 must have shape ({n},) or (runs, {n}), got {np.shape(x0)}")
@@ -137,7 +138,8 @@ def _initial_means(x0: ArrayLike, runs: int, n: int, batch: bool) -> NDArray[np.
     return np.broadcast_to(array, (runs, n)).copy()
 
 
-def _initial_covariance(P0: ArrayLike, n: int) -> NDArray[np.float64]:
+def initial_covariance(P0: ArrayLike, n: int) -> NDArray[np.float64]:
+    """``P0`` checked: finite, (n, n), symmetric and positive definite."""
     matrix = as_matrix(P0, "P0", (n, n))
     if not np.allclose(matrix, matrix.T, rtol=0, atol=1e-12 * max(np.abs(matrix).max(), 1.0)):
         raise ValueError("P0 must be symmetric")

@@ -31,6 +31,7 @@ from agv._checks import positive, real
 from agv.filters import mixture
 from agv.filters.forward import Decide, Prediction, Store, check_store, forward
 from agv.filters.gaussian import Correction, correct, square_root, wrap
+from agv.filters.presets import COMPONENTS, GATE
 from agv.filters.problem import Problem, prepare
 from agv.filters.result import FilterResult
 from agv.filters.system import Method, System
@@ -54,8 +55,8 @@ def ukf(
     timing: Timing = "exact",
     variant: Variant = "derived",
     slips: Collection[str] = (),
-    gate: float | None = None,
-    components: int = 1,
+    gate: float | None = GATE,
+    components: int = COMPONENTS,
     store: Store = "all",
     system: System | None = None,
 ) -> FilterResult:
