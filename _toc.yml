@@ -9,6 +9,11 @@ parts:
       - file: notebooks/01-model
       - file: notebooks/02-validation
       - file: notebooks/03-case-study
+  - caption: The estimators
+    numbered: true
+    chapters:
+      - file: notebooks/04-ekf
+      - file: notebooks/05-rts
   - caption: Appendices
     chapters:
       - file: book/checks
