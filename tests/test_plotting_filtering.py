@@ -94,7 +94,8 @@ def test_innovations_are_drawn_with_their_predicted_band():
     j, slot = np.nonzero((events.sensors == "x") & events.used)
     figure = plotting.innovation_figure({"EKF": result}, "x")
     (ax,) = figure.axes
-    dots = _line(ax, "EKF")
+    assert ax.get_title() == "EKF"
+    dots = _line(ax, "innovations")
     np.testing.assert_allclose(dots.get_xdata(), events.time[j])
     np.testing.assert_allclose(dots.get_ydata(), events.innovation[j, slot])
     band = ax.collections[0].get_paths()[0].vertices[:, 1]

@@ -196,7 +196,7 @@ def plot_innovations(
     sensor : str
         One of :data:`agv.model.SENSOR_NAMES`.
     label, color
-        For the innovations (the band is labelled after them).
+        For the innovations; the band is labelled ``+/- sigmas sqrt(S)`` when they are.
     sigmas : float
         Width of the band in standard deviations.
     """
@@ -210,7 +210,7 @@ def plot_innovations(
     times = events.time[event_index]
     innovation = events.innovation[event_index, slot]
     spread = sigmas * np.sqrt(events.innovation_cov[event_index, slot, slot])
-    band_label = None if label is None else rf"{label}: $\pm{sigmas:g}\sqrt{{S}}$"
+    band_label = None if label is None else rf"$\pm{sigmas:g}\sqrt{{S}}$"
     ax.fill_between(times, -spread, spread, color=color, alpha=0.2, lw=0, label=band_label)
     ax.plot(times, innovation, ".", ms=2.5, color=color, label=label)
     ax.axhline(0.0, color="0.5", lw=0.6)
@@ -223,20 +223,22 @@ def innovation_figure(
     results: Mapping[str, FilterResult],
     sensor: str,
     *,
-    height: float = 3.2,
+    height: float = 3.4,
 ) -> Figure:
     """One sensor's innovations for each of several single-run results, side by side.
 
-    Each panel has its own vertical scale; the colour of a result labelled like an
-    estimator (``"EKF"``) is that estimator's.
+    Each panel is titled with its result's label and has its own vertical scale; all are
+    drawn in the colour of the estimator the first label names (``"EKF, ..."``), with one
+    legend below.
     """
     figure, axes = new_figure(1, len(results), height=height)
-    for number, (ax, (label, result)) in enumerate(zip(axes[0], results.items(), strict=True)):
-        plot_innovations(
-            ax, result, sensor, label=label, color=COLORS.get(label.lower(), f"C{number}")
-        )
+    first = next(iter(results), "")
+    color = COLORS.get(first.split(",")[0].strip().lower(), COLORS["ekf"])
+    for ax, (label, result) in zip(axes[0], results.items(), strict=True):
+        plot_innovations(ax, result, sensor, label="innovations", color=color)
         ax.set_title(label)
-        ax.legend(loc="best", fontsize=8)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=8)
     return figure
 
 
