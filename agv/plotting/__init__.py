@@ -4,9 +4,12 @@ Call :func:`use_book_style` once at the top of a chapter; then build figures wit
 :func:`new_figure` and the drawing functions, which take an axes and return it, so that a
 chapter can combine them freely. The functions live in one module per part of the book
 (:mod:`agv.plotting.vehicle` for the model chapters, :mod:`agv.plotting.estimation`
-for the estimators) and are all reachable from here.
+for the estimators, :mod:`agv.plotting.comparison` for the unscented transform and the
+comparison of the estimators) and are all reachable from here.
 """
 
+from agv.plotting.comparison import *  # noqa: F403
+from agv.plotting.comparison import __all__ as _comparison_names
 from agv.plotting.estimation import *  # noqa: F403
 from agv.plotting.estimation import __all__ as _estimation_names
 from agv.plotting.style import *  # noqa: F403
@@ -14,4 +17,4 @@ from agv.plotting.style import __all__ as _style_names
 from agv.plotting.vehicle import *  # noqa: F403
 from agv.plotting.vehicle import __all__ as _vehicle_names
 
-__all__ = [*_style_names, *_vehicle_names, *_estimation_names]
+__all__ = [*_style_names, *_vehicle_names, *_estimation_names, *_comparison_names]
