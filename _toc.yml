@@ -9,6 +9,10 @@ parts:
       - file: notebooks/01-model
       - file: notebooks/02-validation
       - file: notebooks/03-case-study
+  - caption: The estimators
+    numbered: true
+    chapters:
+      - file: notebooks/06-ukf
   - caption: Appendices
     chapters:
       - file: book/checks
