@@ -13,6 +13,7 @@ parts:
     numbered: true
     chapters:
       - file: notebooks/06-ukf
+      - file: notebooks/07-comparison
   - caption: Appendices
     chapters:
       - file: book/checks
