@@ -14,6 +14,8 @@ parts:
     chapters:
       - file: notebooks/04-ekf
       - file: notebooks/05-rts
+      - file: notebooks/06-ukf
+      - file: notebooks/07-comparison
   - caption: Appendices
     chapters:
       - file: book/checks
