@@ -74,3 +74,14 @@ def test_figure_png_is_a_small_palette_image_at_the_books_resolution():
         with Image.open(full) as reference:
             assert image.size == reference.size
     assert len(data) < 0.6 * len(full.getvalue())
+
+
+def test_the_figure_modules_export_distinct_names():
+    """agv.plotting re-exports every module's names: none may hide another's."""
+    import itertools
+
+    from agv.plotting import comparison, estimation, filtering, style, vehicle
+
+    modules = (comparison, estimation, filtering, style, vehicle)
+    for first, second in itertools.combinations(modules, 2):
+        assert not set(first.__all__) & set(second.__all__), (first, second)

@@ -62,7 +62,7 @@ def test_rmse_figure_draws_the_rms_over_runs_of_each_state():
     t = np.linspace(0, 5, 11)
     error = np.ones((4, 11, 6)) * np.arange(1.0, 7.0)
     error[::2] *= -1  # the RMS does not see the sign
-    figure = plotting.rmse_figure(t, {"EKF": error, "UKF": 2 * error})
+    figure = plotting.rmse_over_time_figure(t, {"EKF": error, "UKF": 2 * error})
     assert len(figure.axes) == 6
     for index, ax in enumerate(figure.axes):
         np.testing.assert_allclose(ax.lines[0].get_ydata(), index + 1.0)
@@ -71,7 +71,7 @@ def test_rmse_figure_draws_the_rms_over_runs_of_each_state():
         assert ax.get_ylabel().startswith("RMSE") and "[" in ax.get_ylabel()
     assert figure.axes[0].lines[1].get_color() == plotting.COLORS["ukf"]
     with pytest.raises(ValueError, match="shape"):
-        plotting.rmse_figure(t, {"EKF": error[0]})
+        plotting.rmse_over_time_figure(t, {"EKF": error[0]})
     plt.close(figure)
 
 

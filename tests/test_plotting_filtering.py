@@ -117,7 +117,7 @@ def test_innovations_refuse_a_batch_and_an_unknown_sensor():
 def test_rmse_figure_marks_the_mean_and_spans_the_range_of_each_setting():
     whole = {"a": np.array([[1.0] * 6, [3.0] * 6]), "b": np.array([[10.0] * 6, [30.0] * 6])}
     late = {"a": whole["a"] / 10, "b": whole["b"] / 10}
-    figure = plotting.rmse_figure(whole, late=late)
+    figure = plotting.settings_rmse_figure(whole, late=late)
     assert len(figure.axes) == 6
     for state, ax in enumerate(figure.axes):
         means = _line(ax, "over the run")
@@ -133,4 +133,4 @@ def test_rmse_figure_marks_the_mean_and_spans_the_range_of_each_setting():
 
 def test_rmse_figure_needs_the_same_settings_late():
     with pytest.raises(ValueError, match="same settings"):
-        plotting.rmse_figure({"a": np.ones((2, 6))}, late={"b": np.ones((2, 6))})
+        plotting.settings_rmse_figure({"a": np.ones((2, 6))}, late={"b": np.ones((2, 6))})

@@ -4,7 +4,7 @@
   cloud beside the moments of the unscented transform and of a linearisation;
 * :func:`angle_mean_figure`: an angle's estimate against the truth, and the plain
   difference a plot of the two shows when one of them is wrapped;
-* :func:`rmse_figure`: the RMSE over runs against time, per state, for several estimators;
+* :func:`rmse_over_time_figure`: the RMSE over runs against time, per state, for several estimators;
 * :func:`paired_figure`: one metric of two estimators seed by seed, in several
   configurations;
 * :func:`markdown_table`: rows of numbers as a Markdown table.
@@ -27,7 +27,7 @@ __all__ = [
     "markdown_table",
     "paired_figure",
     "plot_covariance_ellipse",
-    "rmse_figure",
+    "rmse_over_time_figure",
     "transform_figure",
 ]
 
@@ -193,7 +193,7 @@ def angle_mean_figure(
     return figure
 
 
-def rmse_figure(
+def rmse_over_time_figure(
     t: ArrayLike,
     errors: Mapping[str, ArrayLike],
     *,

@@ -6,7 +6,7 @@ settings compare over many runs.
   step's input noise enters, and where the nominal input changes as the filter sees it;
 * :func:`innovation_figure` (and :func:`plot_innovations`) draws one sensor's innovations
   with the band the filter expects them in;
-* :func:`rmse_figure` compares the RMSE of several settings over a batch of runs.
+* :func:`settings_rmse_figure` compares the RMSE of several settings over a batch of runs.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ __all__ = [
     "innovation_figure",
     "plot_innovations",
     "plot_timeline",
-    "rmse_figure",
+    "settings_rmse_figure",
     "timeline_figure",
 ]
 
@@ -242,7 +242,7 @@ def innovation_figure(
     return figure
 
 
-def rmse_figure(
+def settings_rmse_figure(
     rmse: Mapping[str, ArrayLike],
     *,
     late: Mapping[str, ArrayLike] | None = None,
