@@ -19,8 +19,12 @@ Both are generated from the same expressions and agree to rounding.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import math
+import os
 from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -64,6 +68,9 @@ def generate(
 ) -> Callable:
     """Compile ``expressions`` of ``arguments`` into one straight-line function.
 
+    :func:`source` writes the code and :func:`compile_source` turns it into the
+    function; this does both.
+
     Parameters
     ----------
     arguments : sequence of sympy.Symbol
@@ -93,6 +100,18 @@ def generate(
     ValueError
         If ``module`` is unknown or an expression uses a symbol not yet defined.
     """
+    return compile_source(source(arguments, expressions, module, name, steps=steps), module, name)
+
+
+def source(
+    arguments: Sequence[sp.Symbol],
+    expressions: Sequence[sp.Expr],
+    module: Module,
+    name: str = "generated",
+    *,
+    steps: Sequence[tuple[Sequence[sp.Symbol], Sequence[sp.Expr]]] = (),
+) -> str:
+    """The Python source of :func:`generate`'s function (same parameters)."""
     if module not in ("math", "numpy"):
         raise ValueError(f"module must be 'math' or 'numpy', got {module!r}")
     printer = (PythonCodePrinter if module == "math" else NumPyPrinter)(
@@ -105,14 +124,12 @@ def generate(
     reduced, lines = _reduce(names, expressions, printer)
     header = f"def {name}({', '.join(names.arguments)}):"
     if module == "math":
-        namespace = {k: getattr(math, k) for k in dir(math) if not k.startswith("_")}
         entries = ", ".join(printer.doprint(expression) for expression in reduced)
-        source = [header, *body, *lines, f"    return ({entries},)"]
-    else:
-        namespace = {"zeros": np.zeros, **{k: getattr(np, k) for k in _NUMPY_FUNCTIONS}}
-        constant = [(i, float(e)) for i, e in enumerate(reduced) if not e.free_symbols and e != 0]
-        variable = [(i, e) for i, e in enumerate(reduced) if e.free_symbols]
-        source = [
+        return "\n".join([header, *body, *lines, f"    return ({entries},)"])
+    constant = [(i, float(e)) for i, e in enumerate(reduced) if not e.free_symbols and e != 0]
+    variable = [(i, e) for i, e in enumerate(reduced) if e.free_symbols]
+    return "\n".join(
+        [
             header,
             f"    out = zeros(({len(reduced)}, len({names.arguments[0]})))",
             *(f"    out[{i}] = {value!r}" for i, value in constant),
@@ -121,8 +138,66 @@ def generate(
             *(f"    out[{i}] = {printer.doprint(e)}" for i, e in variable),
             "    return out",
         ]
-    exec("\n".join(source), namespace)  # the code printed from sympy just above
+    )
+
+
+def compile_source(code: str, module: Module, name: str) -> Callable:
+    """The function ``name`` defined by ``code`` (from :func:`source`), with ``module``'s
+    functions (``math`` or ``numpy``) in its namespace."""
+    if module == "math":
+        namespace = {k: getattr(math, k) for k in dir(math) if not k.startswith("_")}
+    else:
+        namespace = {"zeros": np.zeros, **{k: getattr(np, k) for k in _NUMPY_FUNCTIONS}}
+    exec(code, namespace)  # code printed from sympy expressions by source()
     return namespace[name]
+
+
+def cache_directory() -> Path | None:
+    """Where generated code is kept between processes: ``$AGV_CODE_CACHE`` if set (an
+    empty value turns the cache off), else ``$XDG_CACHE_HOME/agv`` or ``~/.cache/agv``."""
+    chosen = os.environ.get("AGV_CODE_CACHE")
+    if chosen is not None:
+        return Path(chosen) if chosen else None
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "agv"
+
+
+@functools.cache
+def _package_fingerprint() -> str:
+    """A hash of the package's source: the cache's entries are valid for this code only."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.rglob("*.py")):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cached(key: str, module: Module, name: str, build: Callable[[], str]) -> Callable:
+    """The function of ``build()``'s source, kept on disk under ``key``.
+
+    Deriving and simplifying the model in sympy takes seconds in every new process (each
+    notebook's kernel, each test run); the code it prints does not change unless the
+    package's source does. The entry's name holds ``key`` and a hash of the package's
+    source, so an edit to the package makes new entries; a failure to write the cache only
+    costs the time. The code on disk is exactly what ``build()`` printed.
+    """
+    directory = cache_directory()
+    if directory is None:
+        return compile_source(build(), module, name)
+    label = hashlib.sha256(f"{key}|{module}|{name}".encode()).hexdigest()[:20]
+    path = directory / f"{_package_fingerprint()}-{label}.py"
+    try:
+        return compile_source(path.read_text(), module, name)
+    except OSError:
+        pass
+    code = build()
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        temporary = path.with_suffix(f".{os.getpid()}.tmp")
+        temporary.write_text(code)
+        temporary.replace(path)
+    except OSError:
+        pass
+    return compile_source(code, module, name)
 
 
 class _Names:

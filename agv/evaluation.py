@@ -1,4 +1,5 @@
-"""How good an estimate is: errors against the truth, RMSE, NEES, NIS, settling times.
+"""How good an estimate is: errors against the truth, RMSE, NEES, NIS, settling times,
+and Monte Carlo evaluations of many runs (:func:`monte_carlo`).
 
 Every function works on arrays with any leading axes (runs of a batch, configurations):
 states ``(..., K, 6)`` on the scenario's grid, as :class:`agv.simulation.Run` and the
@@ -9,12 +10,22 @@ wrapped into ``[-pi, pi]``.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Literal
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
+from tqdm import tqdm
 
 from agv.filters.gaussian import wrap
 from agv.filters.result import FilterResult, SmootherResult
+from agv.scenario import Scenario
+
+if TYPE_CHECKING:
+    from agv.simulation import Batch, Start
 
 #: Indices of the states that are angles: theta and psi.
 ANGLE_STATES = (2, 3)
@@ -160,3 +171,262 @@ def settling_time(t: ArrayLike, error: ArrayLike, tolerance: ArrayLike) -> NDArr
     last = np.where(outside.any(axis=-2), last, -1)
     settled = np.where(last < 0, t[0], t[np.minimum(last + 1, t.size - 1)])
     return np.where(last == t.size - 1, np.nan, settled)
+
+
+# Monte Carlo -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """One estimator to evaluate: a filter, its settings, and whether to smooth it.
+
+    Parameters
+    ----------
+    filter : {"ekf", "ukf"}
+        :func:`agv.filters.ekf` or :func:`agv.filters.ukf`.
+    settings : mapping
+        Its keyword arguments (spell out every one that matters: the defaults may change).
+    smooth : bool
+        Evaluate the smoother of the filter (RTS or unscented RTS) instead of the filter.
+    """
+
+    filter: Literal["ekf", "ukf"]
+    settings: Mapping[str, Any] = field(default_factory=dict)
+    smooth: bool = False
+
+    def __post_init__(self) -> None:
+        if self.filter not in ("ekf", "ukf"):
+            raise ValueError(f"filter must be 'ekf' or 'ukf', got {self.filter!r}")
+        if not isinstance(self.settings, Mapping):
+            raise TypeError("settings must be a mapping of keyword arguments")
+        if "store" in self.settings:
+            raise ValueError("settings: store is chosen by monte_carlo, leave it out")
+        object.__setattr__(self, "settings", dict(self.settings))
+
+    def run(self, batch: Batch) -> FilterResult | SmootherResult:
+        """This estimator on a batch of runs."""
+        from agv import filters
+
+        estimator = filters.ekf if self.filter == "ekf" else filters.ukf
+        store = "all" if self.smooth else "grid"
+        result = estimator(
+            batch.measurements, batch.scenario, batch.x0_estimate, store=store, **self.settings
+        )
+        if not self.smooth:
+            return result
+        return (filters.rts if self.filter == "ekf" else filters.urts)(result)
+
+
+@dataclass(frozen=True, eq=False)
+class MonteCarlo:
+    """Every configuration's errors over the same runs, as arrays.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    seed : int
+        The seed the runs' seeds were spawned from (run ``i`` is
+        ``SeedSequence(seed).spawn(runs)[i]``).
+    start : {"fixed", "prior"}
+        Where the runs started (:data:`agv.simulation.Start`).
+    t : numpy.ndarray, shape (K + 1,)
+    truth : numpy.ndarray, shape (N, K + 1, 6)
+        The runs' true states.
+    names : tuple of str
+        The configurations, in order.
+    errors : dict of str to numpy.ndarray, shape (N, K + 1, 6)
+        Estimate minus truth, angles wrapped.
+    variances : dict of str to numpy.ndarray, shape (N, K + 1, 6)
+        The diagonals of the estimators' covariances.
+    nees : dict of str to numpy.ndarray, shape (N, K + 1)
+    nis : dict of str to numpy.ndarray or None, shape (N, J)
+        The NIS of each update (None for a smoother).
+    dof : dict of str to numpy.ndarray or None, shape (N, J)
+        Its degrees of freedom (the samples used).
+    event_time : dict of str to numpy.ndarray or None, shape (J,)
+        When each update was, s.
+    seconds : dict of str to float
+        CPU time of the estimator per run (the truth not included).
+    truth_seconds : float
+        CPU time of the truth per run.
+    """
+
+    scenario: Scenario
+    seed: int
+    start: str
+    t: NDArray[np.float64]
+    truth: NDArray[np.float64]
+    names: tuple[str, ...]
+    errors: dict[str, NDArray[np.float64]]
+    variances: dict[str, NDArray[np.float64]]
+    nees: dict[str, NDArray[np.float64]]
+    nis: dict[str, NDArray[np.float64] | None]
+    dof: dict[str, NDArray[np.int64] | None]
+    event_time: dict[str, NDArray[np.float64] | None]
+    seconds: dict[str, float]
+    truth_seconds: float
+
+    @property
+    def runs(self) -> int:
+        """``N``, the number of runs."""
+        return int(self.truth.shape[0])
+
+    def rmse(self, name: str) -> NDArray[np.float64]:
+        """RMSE over the runs at each time, shape (K + 1, 6)."""
+        return rmse(self.errors[name], axis=0)
+
+    def rmse_band(self, name: str, probability: float = 0.95) -> NDArray[np.float64]:
+        """Confidence band of the RMSE at each time, shape (K + 1, 6, 2).
+
+        If the errors are zero-mean Gaussian, ``N MSE / sigma^2`` is chi-square with ``N``
+        degrees of freedom, which bounds the true RMS error ``sigma`` given the measured
+        ``MSE``: ``sqrt(N MSE / chi2.ppf((1 +- p) / 2, N))``.
+        """
+        mse = self.rmse(name) ** 2
+        tails = chi2.ppf([(1 + probability) / 2, (1 - probability) / 2], self.runs)
+        return np.sqrt(self.runs * mse[..., None] / tails)
+
+    def average_nees(self, name: str) -> NDArray[np.float64]:
+        """The NEES averaged over the runs at each time, shape (K + 1,)."""
+        return self.nees[name].mean(axis=0)
+
+    def nees_band(self, probability: float = 0.95) -> NDArray[np.float64]:
+        """The band of :meth:`average_nees` for a consistent estimator, shape (2,)."""
+        return chi2_band(self.truth.shape[-1], self.runs, probability)
+
+    def nees_inside(self, name: str, after: float = 0.0, probability: float = 0.95) -> float:
+        """Fraction of the grid times from ``after`` on with the averaged NEES in its band."""
+        lower, upper = self.nees_band(probability)
+        average = self.average_nees(name)[self.t >= after]
+        return float(np.mean((average >= lower) & (average <= upper)))
+
+    def average_nis(self, name: str) -> tuple[NDArray, NDArray, NDArray]:
+        """The NIS averaged over the runs at each update with samples, its band, and when.
+
+        Returns
+        -------
+        time : numpy.ndarray, shape (J',)
+        average : numpy.ndarray, shape (J',)
+            The runs' mean NIS (each run's own degrees of freedom may differ when a sample
+            is missing in some runs; the band uses their sum).
+        band : numpy.ndarray, shape (J', 2)
+            ``chi2.ppf([0.025, 0.975], sum of the dof) / N``.
+        """
+        if self.nis[name] is None:
+            raise ValueError(f"{name!r} is a smoother: it has no innovations")
+        dof = self.dof[name]
+        has = dof.sum(axis=0) > 0
+        total = dof[:, has].sum(axis=0)
+        lower = chi2.ppf(0.025, total) / self.runs
+        upper = chi2.ppf(0.975, total) / self.runs
+        average = self.nis[name][:, has].mean(axis=0)
+        return self.event_time[name][has], average, np.stack([lower, upper], axis=-1)
+
+    def nis_inside(self, name: str) -> float:
+        """Fraction of the updates with the averaged NIS in its 95% band."""
+        _, average, band = self.average_nis(name)
+        return float(np.mean((average >= band[:, 0]) & (average <= band[:, 1])))
+
+    def normalised_errors(self, name: str) -> NDArray[np.float64]:
+        """Each state's mean of ``e_i^2 / P_ii`` over the runs, shape (K + 1, 6): 1 for a
+        consistent estimator, above 1 where it is over-confident about that state."""
+        return np.mean(self.errors[name] ** 2 / self.variances[name], axis=0)
+
+
+def monte_carlo(
+    scenario: Scenario,
+    configurations: Mapping[str, Configuration],
+    runs: int,
+    seed: int,
+    *,
+    start: Start = "fixed",
+    chunk: int = 100,
+    progress: bool = True,
+) -> MonteCarlo:
+    """Simulate ``runs`` runs and evaluate every configuration on the same runs.
+
+    The runs are simulated and filtered ``chunk`` at a time, so that memory stays bounded
+    whatever ``runs`` is; only the errors, the covariances' diagonals, the NEES and the
+    NIS are kept. Run ``i``'s seed is ``SeedSequence(seed).spawn(runs)[i]`` whatever the
+    chunk, so the result does not depend on ``chunk``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    configurations : mapping of str to Configuration
+        The estimators, by name.
+    runs : int
+        ``N``.
+    seed : int
+        Seed of everything random.
+    start : {"fixed", "prior"}
+        Where the runs start (:data:`agv.simulation.Start`).
+    chunk : int
+        Runs simulated and filtered at once.
+    progress : bool
+        A progress bar over the chunks (tqdm; ``TQDM_DISABLE=1`` turns it off).
+
+    Returns
+    -------
+    MonteCarlo
+    """
+    from agv.simulation import simulate_batch
+
+    if not isinstance(configurations, Mapping) or not configurations:
+        raise ValueError("configurations must be a non-empty mapping of names to Configuration")
+    for name, configuration in configurations.items():
+        if not isinstance(configuration, Configuration):
+            raise TypeError(f"configurations[{name!r}] must be a Configuration")
+    for label, value in (("runs", runs), ("chunk", chunk)):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+            raise ValueError(f"{label} must be a positive integer, got {value!r}")
+    seeds = np.random.SeedSequence(seed).spawn(int(runs))
+    names = tuple(configurations)
+    parts: dict[str, list[dict]] = {name: [] for name in names}
+    truths, seconds, truth_seconds = [], dict.fromkeys(names, 0.0), 0.0
+    starts = range(0, int(runs), int(chunk))
+    for first in tqdm(starts, desc="Monte Carlo", unit="chunk", disable=None if progress else True):
+        clock = time.process_time()
+        batch = simulate_batch(scenario, seeds[first : first + chunk], start=start, progress=False)
+        truth_seconds += time.process_time() - clock
+        truths.append(batch.x)
+        for name, configuration in configurations.items():
+            clock = time.process_time()
+            result = configuration.run(batch)
+            seconds[name] += time.process_time() - clock
+            parts[name].append(_summary(result, batch.x))
+
+    def joined(name: str, key: str) -> NDArray | None:
+        pieces = [part[key] for part in parts[name]]
+        return None if pieces[0] is None else np.concatenate(pieces)
+
+    return MonteCarlo(
+        scenario=scenario,
+        seed=int(seed),
+        start=start,
+        t=scenario.grid,
+        truth=np.concatenate(truths),
+        names=names,
+        errors={name: joined(name, "errors") for name in names},
+        variances={name: joined(name, "variances") for name in names},
+        nees={name: joined(name, "nees") for name in names},
+        nis={name: joined(name, "nis") for name in names},
+        dof={name: joined(name, "dof") for name in names},
+        event_time={name: parts[name][0]["event_time"] for name in names},
+        seconds={name: value / runs for name, value in seconds.items()},
+        truth_seconds=truth_seconds / runs,
+    )
+
+
+def _summary(result: FilterResult | SmootherResult, truth: NDArray) -> dict:
+    """What a Monte Carlo keeps of one chunk's result."""
+    error, values = estimation_errors(result, truth)
+    events = result.events if isinstance(result, FilterResult) else None
+    return {
+        "errors": error,
+        "variances": np.diagonal(result.P, axis1=-2, axis2=-1).copy(),
+        "nees": values,
+        "nis": None if events is None else events.nis,
+        "dof": None if events is None else events.dof,
+        "event_time": None if events is None else events.time,
+    }

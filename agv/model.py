@@ -95,19 +95,26 @@ def _generated(params: VehicleParams, variant: str, ipy_slip: bool, kind: str) -
     length ``h`` with its Jacobians, for a single state. Each is made on first use.
     """
     from agv import codegen
-    from agv import symbolic as sym
 
-    arguments = [*sym.STATE, *sym.INPUT]
     what, _, how = kind.partition("-")
+    key = f"dynamics|{_parameter_values(params)!r}|{variant}|{ipy_slip}|{kind}"
     if what == "step":
-        jacobians = _expressions(params, variant, ipy_slip, "jacobians")
-        return _step_program(jacobians, how, codegen.generate)
-    expressions = _expressions(params, variant, ipy_slip, what)
-    return codegen.generate(arguments, expressions, how, what)
+        name = f"{how}_step"
+        return codegen.cached(
+            key, "math", name, lambda: _step_program(params, variant, ipy_slip, how)
+        )
+
+    def build() -> str:
+        from agv import symbolic as sym
+
+        expressions = _expressions(params, variant, ipy_slip, what)
+        return codegen.source([*sym.STATE, *sym.INPUT], expressions, how, what)
+
+    return codegen.cached(key, how, what, build)
 
 
-def _step_program(jacobians: list, method: str, generate: Callable) -> Callable:
-    """One step with its Jacobians ``(x_next, F, D)``, 54 entries, as one program.
+def _step_program(params: VehicleParams, variant: str, ipy_slip: bool, method: str) -> str:
+    """One step with its Jacobians ``(x_next, F, D)``, 54 entries, as one program's source.
 
     Euler is ``x + h f``, ``I + h df/dx``, ``h df/du``. RK4 is written stage by stage: each
     stage evaluates ``f`` and its Jacobians at its own point (a block of the program), and
@@ -117,8 +124,10 @@ def _step_program(jacobians: list, method: str, generate: Callable) -> Callable:
     """
     import sympy as sp
 
+    from agv import codegen
     from agv import symbolic as sym
 
+    jacobians = _expressions(params, variant, ipy_slip, "jacobians")
     state, torque = list(sym.STATE), list(sym.INPUT)
     h = sp.Symbol("h", positive=True)
     identity = sp.eye(6)
@@ -133,7 +142,7 @@ def _step_program(jacobians: list, method: str, generate: Callable) -> Callable:
     if method == "euler":
         k, fx, fu = unpack(jacobians)
         outputs = [*(sp.Matrix(state) + h * k), *(identity + h * fx), *(h * fu)]
-        return generate([*state, *torque, h], outputs, "math", "euler_step")
+        return codegen.source([*state, *torque, h], outputs, "math", "euler_step")
     steps = []
 
     def placeholders(prefix: str, values: list) -> list:
@@ -169,7 +178,7 @@ def _step_program(jacobians: list, method: str, generate: Callable) -> Callable:
         dk_du = sp.Matrix(6, 2, placeholders(f"du{number}", list(fx * (fraction * h * dk_du) + fu)))
         total, sum_dx, sum_du = total + weight * k, sum_dx + weight * dk_dx, sum_du + weight * dk_du
     outputs = [*(x + h / 6 * total), *(identity + h / 6 * sum_dx), *(h / 6 * sum_du)]
-    return generate([*state, *torque, h], outputs, "math", "rk4_step", steps=steps)
+    return codegen.source([*state, *torque, h], outputs, "math", "rk4_step", steps=steps)
 
 
 def _model_parameter_symbols() -> list:
@@ -517,14 +526,19 @@ def _sensor_code(psi_slip: bool, how: str, rows: bool = True) -> Callable:
     """Generated outputs of the four sensors, with their Jacobian rows (4 + 24 entries)
     unless ``rows`` is false."""
     from agv import codegen
-    from agv import symbolic as sym
 
-    outputs = sym.measurement_model(RANGE_SOFTENING)
-    if psi_slip:
-        outputs = {**outputs, "psi": sym.psi_dot}
-    values = [outputs[name] for name in SENSOR_NAMES]
-    jacobian = [value.diff(state) for value in values for state in sym.STATE] if rows else []
-    return codegen.generate(list(sym.STATE), [*values, *jacobian], how, "sensors")
+    def build() -> str:
+        from agv import symbolic as sym
+
+        outputs = sym.measurement_model(RANGE_SOFTENING)
+        if psi_slip:
+            outputs = {**outputs, "psi": sym.psi_dot}
+        values = [outputs[name] for name in SENSOR_NAMES]
+        jacobian = [value.diff(state) for value in values for state in sym.STATE] if rows else []
+        return codegen.source(list(sym.STATE), [*values, *jacobian], how, "sensors")
+
+    key = f"sensors|{RANGE_SOFTENING!r}|{psi_slip}|{rows}"
+    return codegen.cached(key, how, "sensors", build)
 
 
 @dataclass(frozen=True)

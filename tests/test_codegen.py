@@ -45,3 +45,36 @@ def test_undefined_symbols_and_unknown_modules_are_refused():
         codegen.generate([x], [x * y], "math")
     with pytest.raises(ValueError, match="module"):
         codegen.generate([x], [x], "fortran")
+
+
+def test_the_disk_cache_keeps_the_printed_code_and_skips_the_build(tmp_path, monkeypatch):
+    monkeypatch.setenv("AGV_CODE_CACHE", str(tmp_path))
+    builds = []
+
+    def build():
+        builds.append(1)
+        return codegen.source([x, y], EXPRESSIONS, "math", "cached_function")
+
+    first = codegen.cached("test-key", "math", "cached_function", build)
+    second = codegen.cached("test-key", "math", "cached_function", build)
+    assert len(builds) == 1 and len(list(tmp_path.iterdir())) == 1
+    assert first(0.3, -2.0) == second(0.3, -2.0)
+    np.testing.assert_allclose(second(0.3, -2.0), reference(0.3, -2.0), rtol=1e-15)
+    codegen.cached("another-key", "math", "cached_function", build)
+    assert len(builds) == 2
+
+
+def test_an_empty_cache_setting_turns_the_cache_off(tmp_path, monkeypatch):
+    monkeypatch.setenv("AGV_CODE_CACHE", "")
+    assert codegen.cache_directory() is None
+    builds = []
+
+    def build():
+        builds.append(1)
+        return codegen.source([x], [x**2], "numpy", "squares")
+
+    for _ in range(2):
+        np.testing.assert_allclose(
+            codegen.cached("k", "numpy", "squares", build)(np.array([3.0]))[0], [9.0]
+        )
+    assert len(builds) == 2
