@@ -32,7 +32,7 @@ a filter achieves. Draw the runs' initial states from ``N(x0, P0)``
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,14 +62,18 @@ class Bound:
     t : numpy.ndarray, shape (K + 1,)
         The grid, s.
     cov : numpy.ndarray, shape (K + 1, 6, 6)
-        The bound ``J_k^-1``, with ``J_k`` the runs' average information.
+        The bound ``J_k^-1``, with ``J_k`` the runs' average information (or the runs'
+        average covariance, see ``average``).
     runs_cov : numpy.ndarray, shape (R, K + 1, 6, 6)
         Each run's covariance-form recursion along its own truth.
+    average : {"information", "covariance"}
+        How the runs were averaged.
     """
 
     t: NDArray[np.float64]
     cov: NDArray[np.float64]
     runs_cov: NDArray[np.float64]
+    average: str
 
     @property
     def std(self) -> NDArray[np.float64]:
@@ -82,6 +86,7 @@ def posterior_crb(
     *,
     P0: NDArray[np.float64] | None = None,
     method: Method = "rk4",
+    average: Literal["information", "covariance"] = "information",
     system: System | None = None,
 ) -> Bound:
     """The posterior Cramer-Rao bound of ``truths`` (a run or a batch), covariance form.
@@ -96,6 +101,10 @@ def posterior_crb(
         Initial covariance; the scenario's by default.
     method : {"rk4", "euler"}
         How the Jacobians of each prediction interval are computed.
+    average : {"information", "covariance"}
+        How the runs are averaged: the inverse of their mean information (the bound's
+        own structure, and the smaller of the two), or their mean covariance (tighter
+        where the runs' geometries differ, but not a bound by any theorem).
     system : System, optional
         Another model (a :class:`agv.filters.system.LinearSystem` for checks).
 
@@ -103,6 +112,8 @@ def posterior_crb(
     -------
     Bound
     """
+    if average not in ("information", "covariance"):
+        raise ValueError(f"average must be 'information' or 'covariance', got {average!r}")
     scenario = truths.scenario
     system = AgvSystem(scenario.params, method) if system is None else system
     n = system.state_size
@@ -145,8 +156,11 @@ def posterior_crb(
             cov = _information_update(system, cov, state, event, ~missing[:, event.records])
         if event.fresh_noise:
             grid_cov[:, step] = cov[:, :n, :n]
-    information = np.linalg.inv(grid_cov).mean(axis=0)
-    return Bound(t=grid, cov=symmetrize(np.linalg.inv(information)), runs_cov=grid_cov)
+    if average == "information":
+        cov = np.linalg.inv(np.linalg.inv(grid_cov).mean(axis=0))
+    else:
+        cov = grid_cov.mean(axis=0)
+    return Bound(t=grid, cov=symmetrize(cov), runs_cov=grid_cov, average=average)
 
 
 def _information_update(

@@ -10,9 +10,12 @@ wrapped into ``[-pi, pi]``.
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 from collections.abc import Mapping
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -25,7 +28,7 @@ from agv.filters.result import FilterResult, SmootherResult
 from agv.scenario import Scenario
 
 if TYPE_CHECKING:
-    from agv.simulation import Batch, Start
+    from agv.simulation import Start
 
 #: Indices of the states that are angles: theta and psi.
 ANGLE_STATES = (2, 3)
@@ -203,18 +206,21 @@ class Configuration:
             raise ValueError("settings: store is chosen by monte_carlo, leave it out")
         object.__setattr__(self, "settings", dict(self.settings))
 
-    def run(self, batch: Batch) -> FilterResult | SmootherResult:
-        """This estimator on a batch of runs."""
+    def estimator(self):
+        """The filter function."""
         from agv import filters
 
-        estimator = filters.ekf if self.filter == "ekf" else filters.ukf
-        store = "all" if self.smooth else "grid"
-        result = estimator(
-            batch.measurements, batch.scenario, batch.x0_estimate, store=store, **self.settings
-        )
-        if not self.smooth:
-            return result
-        return (filters.rts if self.filter == "ekf" else filters.urts)(result)
+        return filters.ekf if self.filter == "ekf" else filters.ukf
+
+    def smoother(self):
+        """The smoother of the filter."""
+        from agv import filters
+
+        return filters.rts if self.filter == "ekf" else filters.urts
+
+    def key(self) -> tuple:
+        """What identifies the filter run: configurations with equal keys share it."""
+        return (self.filter, tuple(sorted((k, repr(v)) for k, v in self.settings.items())))
 
 
 @dataclass(frozen=True, eq=False)
@@ -340,7 +346,8 @@ def monte_carlo(
     seed: int,
     *,
     start: Start = "fixed",
-    chunk: int = 100,
+    chunk: int = 500,
+    workers: int = 1,
     progress: bool = True,
 ) -> MonteCarlo:
     """Simulate ``runs`` runs and evaluate every configuration on the same runs.
@@ -363,6 +370,9 @@ def monte_carlo(
         Where the runs start (:data:`agv.simulation.Start`).
     chunk : int
         Runs simulated and filtered at once.
+    workers : int
+        Processes that work on the chunks in parallel (forked from this one); 1 works in
+        this process.
     progress : bool
         A progress bar over the chunks (tqdm; ``TQDM_DISABLE=1`` turns it off).
 
@@ -370,8 +380,6 @@ def monte_carlo(
     -------
     MonteCarlo
     """
-    from agv.simulation import simulate_batch
-
     if not isinstance(configurations, Mapping) or not configurations:
         raise ValueError("configurations must be a non-empty mapping of names to Configuration")
     for name, configuration in configurations.items():
@@ -380,24 +388,23 @@ def monte_carlo(
     for label, value in (("runs", runs), ("chunk", chunk)):
         if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
             raise ValueError(f"{label} must be a positive integer, got {value!r}")
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
     seeds = np.random.SeedSequence(seed).spawn(int(runs))
     names = tuple(configurations)
-    parts: dict[str, list[dict]] = {name: [] for name in names}
-    truths, seconds, truth_seconds = [], dict.fromkeys(names, 0.0), 0.0
-    starts = range(0, int(runs), int(chunk))
-    for first in tqdm(starts, desc="Monte Carlo", unit="chunk", disable=None if progress else True):
-        clock = time.process_time()
-        batch = simulate_batch(scenario, seeds[first : first + chunk], start=start, progress=False)
-        truth_seconds += time.process_time() - clock
-        truths.append(batch.x)
-        for name, configuration in configurations.items():
-            clock = time.process_time()
-            result = configuration.run(batch)
-            seconds[name] += time.process_time() - clock
-            parts[name].append(_summary(result, batch.x))
+    chunks = [seeds[first : first + chunk] for first in range(0, int(runs), int(chunk))]
+    work = partial(_evaluate_chunk, scenario, dict(configurations), start)
+    bar = partial(tqdm, total=len(chunks), desc="Monte Carlo", unit="chunk")
+    bar = partial(bar, disable=None if progress else True)
+    if workers == 1:
+        outcomes = list(bar(map(work, chunks)))
+    else:
+        context = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(int(workers), mp_context=context) as pool:
+            outcomes = list(bar(pool.map(work, chunks)))
 
     def joined(name: str, key: str) -> NDArray | None:
-        pieces = [part[key] for part in parts[name]]
+        pieces = [outcome["summaries"][name][key] for outcome in outcomes]
         return None if pieces[0] is None else np.concatenate(pieces)
 
     return MonteCarlo(
@@ -405,17 +412,66 @@ def monte_carlo(
         seed=int(seed),
         start=start,
         t=scenario.grid,
-        truth=np.concatenate(truths),
+        truth=np.concatenate([outcome["truth"] for outcome in outcomes]),
         names=names,
         errors={name: joined(name, "errors") for name in names},
         variances={name: joined(name, "variances") for name in names},
         nees={name: joined(name, "nees") for name in names},
         nis={name: joined(name, "nis") for name in names},
         dof={name: joined(name, "dof") for name in names},
-        event_time={name: parts[name][0]["event_time"] for name in names},
-        seconds={name: value / runs for name, value in seconds.items()},
-        truth_seconds=truth_seconds / runs,
+        event_time={name: outcomes[0]["summaries"][name]["event_time"] for name in names},
+        seconds={
+            name: sum(outcome["seconds"][name] for outcome in outcomes) / runs for name in names
+        },
+        truth_seconds=sum(outcome["truth_seconds"] for outcome in outcomes) / runs,
     )
+
+
+def _evaluate_chunk(
+    scenario: Scenario,
+    configurations: dict[str, Configuration],
+    start: Start,
+    seeds: list[np.random.SeedSequence],
+) -> dict:
+    """Simulate one chunk of runs and evaluate every configuration on it.
+
+    Configurations that differ only in smoothing share their filter run. The CPU time of
+    a shared filter run is counted in full for each configuration that uses it.
+    """
+    from agv.simulation import simulate_batch
+
+    clock = time.process_time()
+    batch = simulate_batch(scenario, seeds, start=start, progress=False)
+    truth_seconds = time.process_time() - clock
+    groups: dict[tuple, list[str]] = {}
+    for name, configuration in configurations.items():
+        groups.setdefault(configuration.key(), []).append(name)
+    summaries, seconds = {}, {}
+    for names in groups.values():
+        # One filter run per group, dropped before the next group's: memory is one group's.
+        first = configurations[names[0]]
+        store = "smoother" if any(configurations[name].smooth for name in names) else "grid"
+        clock = time.process_time()
+        filtered = first.estimator()(
+            batch.measurements, batch.scenario, batch.x0_estimate, store=store, **first.settings
+        )
+        cost = time.process_time() - clock
+        for name in names:
+            result, extra = filtered, 0.0
+            if configurations[name].smooth:
+                clock = time.process_time()
+                result = configurations[name].smoother()(filtered)
+                extra = time.process_time() - clock
+            seconds[name] = cost + extra
+            summaries[name] = _summary(result, batch.x)
+            del result
+        del filtered
+    return {
+        "truth": batch.x,
+        "summaries": summaries,
+        "seconds": seconds,
+        "truth_seconds": truth_seconds,
+    }
 
 
 def _summary(result: FilterResult | SmootherResult, truth: NDArray) -> dict:

@@ -391,7 +391,8 @@ def filterpy_ekf(
     peer: PeerModel,
     *,
     augmented: bool,
-) -> tuple[Array, Array]:
+    transitions: bool = False,
+) -> tuple[Array, ...]:
     """filterpy's ``ExtendedKalmanFilter`` over ``steps``.
 
     Parameters
@@ -408,12 +409,18 @@ def filterpy_ekf(
     augmented : bool
         Carry the step's input noise in the state (eight states, as the package does), or
         filter the six states with ``Q_k = D Q D^T`` (only where every step starts fresh).
+    transitions : bool
+        Also return each step's transition Jacobian and process noise, what filterpy's
+        ``rts_smoother`` takes.
 
     Returns
     -------
     means : numpy.ndarray, shape (len(steps), n)
         After each step's update (``n`` = 6 or 8).
     covariances : numpy.ndarray, shape (len(steps), n, n)
+    jacobians, noises : numpy.ndarray, shape (len(steps), n, n)
+        Only with ``transitions``: the prediction into each step (identity and zero for
+        the first).
     """
     kf = _ModelEKF(augmented)
     kf.x = np.zeros(kf.dim_x)
@@ -434,10 +441,13 @@ def filterpy_ekf(
 
     means = np.empty((len(steps), kf.dim_x))
     covariances = np.empty((len(steps), kf.dim_x, kf.dim_x))
+    jacobians = np.broadcast_to(np.eye(kf.dim_x), covariances.shape).copy()
+    noises = np.zeros_like(covariances)
     for j, step in enumerate(steps):
         if step.pieces:
             kf.predicted, kf.F, kf.Q = _transition(kf.x, step, Q, peer)
             kf.predict()
+            jacobians[j], noises[j] = kf.F, kf.Q
         if step.sensors:
             kf.R = np.diag(step.variances)
             kf.update(
@@ -450,6 +460,8 @@ def filterpy_ekf(
             )
         means[j] = kf.x
         covariances[j] = kf.P
+    if transitions:
+        return means, covariances, jacobians, noises
     return means, covariances
 
 

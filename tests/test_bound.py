@@ -28,3 +28,30 @@ def test_on_a_linear_model_the_bound_is_the_kalman_filters_covariance():
     # The average of the two runs' information, inverted.
     information = np.linalg.inv(kalman.P).mean(axis=0)
     np.testing.assert_allclose(bound.cov, np.linalg.inv(information), rtol=1e-9, atol=1e-12)
+
+
+def test_the_bound_lies_below_every_filters_mean_squared_error_on_prior_truths():
+    """Truths drawn from the prior: the Bayesian ensemble the bound is about. Over 60 runs
+    the filters' MSE stays above the bound at every grid time, within the Monte Carlo
+    spread (the MSE of N runs is below its mean by a factor chi2.ppf(0.001, N) / N at
+    most, one time in a thousand)."""
+    from scipy.stats import chi2
+
+    from agv import evaluation
+    from agv.scenario import case_study
+    from agv.simulation import simulate_many
+
+    scenario = case_study()
+    truths = simulate_many(scenario, 60, 3, start="prior", progress=False)
+    bound = posterior_crb(truths)
+    floor = np.diagonal(bound.cov, axis1=-2, axis2=-1) * chi2.ppf(0.001, 60) / 60
+    plain = {"components": 1, "gate": None}
+    for estimator in (filters.ekf, filters.ukf):
+        result = estimator(truths.measurements, scenario, truths.x0_estimate, store="grid", **plain)
+        mse = evaluation.rmse(evaluation.errors(result.x, truths.x), axis=0) ** 2
+        assert np.all(mse >= floor), estimator.__name__
+    covariance = posterior_crb(truths, average="covariance")
+    assert np.all(
+        np.diagonal(covariance.cov, axis1=-2, axis2=-1)
+        >= np.diagonal(bound.cov, axis1=-2, axis2=-1) * (1 - 1e-9)
+    )

@@ -65,3 +65,62 @@ def test_mismatched_shapes_are_refused():
         evaluation.errors(np.zeros((5, 5)), np.zeros((5, 6)))
     with pytest.raises(ValueError, match="cov"):
         evaluation.nees(np.zeros((5, 6)), np.zeros((5, 5, 5)))
+
+
+PLAIN = {"method": "rk4", "timing": "exact", "components": 1, "gate": None}
+
+
+def _short_scenario():
+    from dataclasses import replace
+
+    from agv.scenario import case_study
+
+    return replace(case_study(), duration=2.0)
+
+
+def test_monte_carlo_does_not_depend_on_chunks_or_workers():
+    from agv.simulation import simulate_batch
+
+    scenario = _short_scenario()
+    configurations = {
+        "EKF": evaluation.Configuration("ekf", PLAIN),
+        "RTS": evaluation.Configuration("ekf", PLAIN, smooth=True),
+        "UKF": evaluation.Configuration("ukf", PLAIN),
+    }
+    one = evaluation.monte_carlo(scenario, configurations, 6, 5, chunk=6, progress=False)
+    split = evaluation.monte_carlo(
+        scenario, configurations, 6, 5, chunk=2, workers=2, progress=False
+    )
+    for name in configurations:
+        np.testing.assert_allclose(split.errors[name], one.errors[name], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(split.nees[name], one.nees[name], rtol=1e-10)
+    # The errors are those of the same runs filtered directly.
+    batch = simulate_batch(scenario, np.random.SeedSequence(5).spawn(6), progress=False)
+    from agv import filters
+
+    direct = filters.ekf(batch.measurements, scenario, batch.x0_estimate, **PLAIN)
+    np.testing.assert_allclose(one.errors["EKF"], evaluation.errors(direct.x, batch.x), atol=1e-14)
+    smoothed = filters.rts(direct)
+    np.testing.assert_allclose(
+        one.errors["RTS"], evaluation.errors(smoothed.x, batch.x), atol=1e-14
+    )
+    assert one.nis["RTS"] is None and one.nis["EKF"].shape == direct.events.nis.shape
+    np.testing.assert_allclose(one.nees_band(), evaluation.chi2_band(6, 6))
+    band = one.rmse_band("EKF")
+    assert np.all(band[..., 0] <= one.rmse("EKF")) and np.all(one.rmse("EKF") <= band[..., 1])
+    assert 0.0 <= one.nis_inside("EKF") <= 1.0 and 0.0 <= one.nees_inside("UKF", 1.0) <= 1.0
+
+
+def test_monte_carlo_refuses_bad_arguments():
+    scenario = _short_scenario()
+    good = {"EKF": evaluation.Configuration("ekf", PLAIN)}
+    with pytest.raises(ValueError, match="runs"):
+        evaluation.monte_carlo(scenario, good, 0, 1)
+    with pytest.raises(ValueError, match="configurations"):
+        evaluation.monte_carlo(scenario, {}, 3, 1)
+    with pytest.raises(TypeError, match="configurations"):
+        evaluation.monte_carlo(scenario, {"EKF": "ekf"}, 3, 1)
+    with pytest.raises(ValueError, match="filter"):
+        evaluation.Configuration("pf")
+    with pytest.raises(ValueError, match="store"):
+        evaluation.Configuration("ekf", {"store": "all"})

@@ -90,9 +90,10 @@ def ekf(
         :data:`~agv.filters.presets.COMPONENTS`, is the Monte Carlo chapter's recommended
         configuration; ``**agv.filters.PLAIN`` gives the plain, ungated filter and
         ``**agv.filters.REPORT`` the report's configuration.
-    store : {"all", "grid"}
-        Keep every event's moments (what a smoother needs), or only those at the grid
-        times and the innovations (a Monte Carlo evaluation, in a fraction of the memory).
+    store : {"all", "smoother", "grid"}
+        Keep every event's moments and transition Jacobians; or what a smoother needs, no
+        Jacobians; or only the moments at the grid times and the innovations (a Monte Carlo
+        evaluation, in a fraction of the memory).
     iterations : int
         Gauss-Newton iterations of each update; 1 is the plain EKF.
     system : System, optional

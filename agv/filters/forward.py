@@ -6,7 +6,8 @@ from the augmented prior ``(x0, 0), blockdiag(P0, Q)``, calls them event by even
 stores what the smoothers and the consistency tests need in a
 :class:`~agv.filters.result.FilterResult`.
 
-With ``store="all"`` every event's moments are kept (a smoother needs them); with
+With ``store="all"`` every event's moments are kept (a smoother needs them) with the EKF's
+transition Jacobians; ``store="smoother"`` keeps what a smoother needs and no Jacobians;
 ``store="grid"`` only the moments at the grid times and the innovations, which is what a
 Monte Carlo evaluation of the filter needs, at a small fraction of the memory.
 
@@ -31,8 +32,8 @@ from agv.filters.problem import Problem
 from agv.filters.result import Events, FilterResult
 from agv.filters.timeline import Event
 
-Store = Literal["all", "grid"]
-STORES = ("all", "grid")
+Store = Literal["all", "smoother", "grid"]
+STORES = ("all", "smoother", "grid")
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,16 +109,17 @@ def forward(
         Called at the end for the count of square-root fallbacks per run.
     groups : Groups, optional
         When the runs are the components of Gaussian sums.
-    store : {"all", "grid"}
+    store : {"all", "smoother", "grid"}
         Which moments to keep (see the module's docstring).
     """
     check_store(store)
     events = problem.timeline.events
     if groups is None:
-        recorder = _Recorder(problem, store, keeps_transition)
+        recorder = _Recorder(problem, store, keeps_transition and store == "all")
         decide = recorder.decide
     else:
-        components = _Recorder(problem, "all", keeps_transition) if store == "all" else None
+        keeps = keeps_transition and store == "all"
+        components = _Recorder(problem, "all", keeps) if store != "grid" else None
         recorder = _MixtureRecorder(problem, store, groups, components)
         decide = recorder.decide
     mean, cov = initial_moments(problem)
@@ -166,7 +168,7 @@ class _Recorder:
         na = problem.augmented_size
         count = len(problem.timeline.events)
         width = problem.timeline.max_records
-        self.every = store == "all"
+        self.every = store != "grid"
         shape = (runs, count) if self.every else (runs, 0)
         self.predicted_mean = np.empty((*shape, na))
         self.predicted_cov = np.empty((*shape, na, na))

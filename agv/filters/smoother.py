@@ -63,7 +63,7 @@ def _smooth(result: FilterResult, name: str, filters: tuple[str, ...]) -> Smooth
         raise ValueError(f"{name} smooths the results of {filters}, got one of {result.name!r}")
     if result.events.filtered_mean is None and result.components is None:
         raise ValueError(
-            f"{name} needs every event's moments: run the filter with store='all' "
+            f"{name} needs every event's moments: run the filter with store='all' or 'smoother' "
             "(this result kept only the grid's)"
         )
     if result.settings.get("components", 1) > 1:
