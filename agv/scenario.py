@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from agv._checks import positive, real
+from agv._checks import finite_array, positive, real
 from agv.model import SENSOR_NAMES
 from agv.params import VehicleParams
 
@@ -54,14 +54,7 @@ def multiples(period: float, duration: float) -> NDArray[np.float64]:
 
 
 def _frozen_array(value: ArrayLike, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise TypeError(f"{name} must be an array of real numbers") from error
-    if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite")
+    array = finite_array(value, name, shape)
     array.setflags(write=False)
     return array
 

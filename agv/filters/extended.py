@@ -140,22 +140,10 @@ def _run(
 ) -> FilterResult:
     """The EKF of :func:`ekf` on a single Gaussian prior (per run, or per component of
     ``groups``)."""
-    problem = prepare(
-        measurements,
-        scenario,
-        x0,
-        P0=P0,
-        method=method,
-        timing=timing,
-        variant=variant,
-        slips=slips,
-        gate=gate,
-        system=system,
-    )
+    options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
+    problem = prepare(measurements, scenario, x0, P0=P0, gate=gate, system=system, **options)
     settings = {
-        "method": method,
-        "timing": timing,
-        "variant": variant,
+        **options,
         "slips": tuple(sorted(slips)),
         "gate": problem.gate,
         "iterations": int(iterations),

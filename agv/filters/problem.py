@@ -9,8 +9,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
-from agv._checks import real
-from agv.filters.system import AgvSystem, System, as_matrix
+from agv._checks import finite_array, real
+from agv.filters.system import AgvSystem, System
 from agv.filters.timeline import Timeline, Timing, build_timeline
 from agv.measurements import Measurements
 from agv.scenario import Scenario
@@ -134,13 +134,13 @@ def initial_means(x0: ArrayLike, runs: int, n: int, batch: bool) -> NDArray[np.f
             "those of a single run"
         )
     shape = (runs, n) if array.ndim == 2 else (n,)
-    array = as_matrix(array, "x0", shape)
+    array = finite_array(array, "x0", shape)
     return np.broadcast_to(array, (runs, n)).copy()
 
 
 def initial_covariance(P0: ArrayLike, n: int) -> NDArray[np.float64]:
     """``P0`` checked: finite, (n, n), symmetric and positive definite."""
-    matrix = as_matrix(P0, "P0", (n, n))
+    matrix = finite_array(P0, "P0", (n, n))
     if not np.allclose(matrix, matrix.T, rtol=0, atol=1e-12 * max(np.abs(matrix).max(), 1.0)):
         raise ValueError("P0 must be symmetric")
     try:

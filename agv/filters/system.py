@@ -20,7 +20,7 @@ from functools import cache, cached_property
 from typing import Literal, Protocol
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from agv import model
@@ -221,16 +221,3 @@ class LinearSystem:
 
     def measure_and_jacobian(self, x: NDArray, sensors: tuple[str, ...]) -> tuple[NDArray, NDArray]:
         return self.measure(x, sensors), self.measurement_jacobian(x, sensors)
-
-
-def as_matrix(value: ArrayLike, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    """``value`` as a finite float array of ``shape``; ValueError naming it otherwise."""
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise TypeError(f"{name} must be an array of real numbers") from error
-    if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite (no NaN or infinity)")
-    return array

@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 from agv._checks import positive, real
 from agv.filters import mixture
 from agv.filters.forward import Decide, Prediction, Store, check_store, forward
-from agv.filters.gaussian import Correction, correct, square_root, wrap
+from agv.filters.gaussian import Correction, correct, square_root, symmetrize, wrap
 from agv.filters.presets import COMPONENTS, GATE
 from agv.filters.problem import Problem, prepare
 from agv.filters.result import FilterResult
@@ -121,18 +121,8 @@ def _run(
 ) -> FilterResult:
     """The UKF of :func:`ukf` on a single Gaussian prior (per run, or per component of
     ``groups``)."""
-    problem = prepare(
-        measurements,
-        scenario,
-        x0,
-        P0=P0,
-        method=method,
-        timing=timing,
-        variant=variant,
-        slips=slips,
-        gate=gate,
-        system=system,
-    )
+    options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
+    problem = prepare(measurements, scenario, x0, P0=P0, gate=gate, system=system, **options)
     weights = unscented_weights(problem.augmented_size, alpha, beta, kappa)
     fallbacks = np.zeros(problem.runs, dtype=int)
 
@@ -146,9 +136,7 @@ def _run(
         return mean[:, None, :] + offsets, offsets
 
     settings = {
-        "method": method,
-        "timing": timing,
-        "variant": variant,
+        **options,
         "slips": tuple(sorted(slips)),
         "gate": problem.gate,
         "alpha": float(alpha),
@@ -237,9 +225,7 @@ def _predict(
         predicted, deviations = weighted_moments(propagated, weights, system.angle_states)
         predicted_cov = _weighted_outer(weights.covariance, deviations, deviations)
     cross = _weighted_outer(weights.covariance, offsets, deviations)
-    return Prediction(
-        predicted, 0.5 * (predicted_cov + np.swapaxes(predicted_cov, 1, 2)), cross, None
-    )
+    return Prediction(predicted, symmetrize(predicted_cov), cross, None)
 
 
 def _update(
