@@ -251,3 +251,45 @@ def test_save_and_load_reject_bad_paths_and_objects(tmp_path, batch):
     np.savez(tmp_path / "plain.npz", x=np.zeros(2))
     with pytest.raises(ValueError, match="agv_schema"):
         export.load(tmp_path / "plain.npz")
+
+
+@pytest.fixture(scope="module")
+def monte_carlo_result():
+    """Three short runs of a filter, its smoother and a gated Gaussian-sum UKF: dicts of
+    arrays by configuration, None for the smoother's innovations, integer degrees of
+    freedom, CPU times, and the scenario with its vehicle."""
+    from agv.evaluation import Configuration, monte_carlo
+
+    plain = {"method": "rk4", "timing": "exact", "components": 1, "gate": None}
+    configurations = {
+        "ekf": Configuration("ekf", plain),
+        "rts": Configuration("ekf", plain, smooth=True),
+        "gs3_ukf": Configuration("ukf", {**plain, "components": 3, "gate": 0.999}),
+    }
+    return monte_carlo(_short_case(0.3), configurations, 3, 5, chunk=2, progress=False)
+
+
+@pytest.mark.parametrize("suffix", SUFFIXES)
+def test_monte_carlo_result_round_trips_bit_for_bit(tmp_path, monte_carlo_result, suffix):
+    export.save(tmp_path / f"mc{suffix}", monte_carlo_result)
+    loaded = export.load(tmp_path / f"mc{suffix}")
+    _assert_same(monte_carlo_result, loaded)
+    assert loaded.nis["rts"] is None
+    np.testing.assert_array_equal(
+        loaded.average_nees("gs3_ukf"), monte_carlo_result.average_nees("gs3_ukf")
+    )
+
+
+def test_matlab_sees_a_monte_carlo_result_as_structs_of_configurations(
+    tmp_path, monte_carlo_result
+):
+    export.save(tmp_path / "mc.mat", monte_carlo_result)
+    simple = scipy.io.loadmat(tmp_path / "mc.mat", simplify_cells=True)
+    steps = monte_carlo_result.t.size
+    assert simple["errors"]["ekf"].shape == (3, steps, 6)  # runs x time x state
+    assert simple["variances"]["gs3_ukf"].shape == (3, steps, 6)
+    assert simple["nees"]["rts"].shape == (3, steps)
+    assert simple["nis"]["ekf"].shape == simple["dof"]["ekf"].shape
+    assert simple["nis"]["rts"].size == 0  # a smoother has no innovations
+    assert list(simple["names"]) == ["ekf", "rts", "gs3_ukf"]
+    assert simple["seconds"]["ekf"] > 0

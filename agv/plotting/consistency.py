@@ -1,0 +1,403 @@
+"""The Monte Carlo chapter's figures and tables: errors and their consistency over many runs.
+
+What to draw is given as a mapping of labels to *entries*, ``(result, name)``: an
+:class:`agv.evaluation.MonteCarlo` result and the name of one of its configurations, so
+that one figure can set configurations of several results side by side. In the order given:
+
+* :func:`monte_carlo_rmse_figure`: the RMSE over the runs against time, per state, with
+  its 95 % confidence band;
+* :func:`consistency_figure` (and :func:`plot_average_nees`, :func:`plot_average_nis`):
+  the averaged NEES and NIS against time, with the bands a consistent filter stays in;
+* :func:`normalised_errors_figure`: each state's mean ``e_i^2 / P_ii``, one panel per
+  entry, which shows which states a filter is over-confident about, and when;
+* :func:`components_figure`: measures of a Gaussian-sum filter against its number of
+  components, and :func:`mixture_weights_figure`: how many of them count, against time;
+* :func:`consistency_table`: one row of numbers per entry, as Markdown.
+
+An entry's colour is ``COLORS[name]`` if the book has one for its name (``ekf``, ``ukf``,
+...), else the next colour of matplotlib's cycle that no other entry of the figure has.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
+from scipy.stats import chi2
+
+from agv.evaluation import MonteCarlo
+from agv.plotting.style import COLORS, STATE_LABELS, new_figure
+
+__all__ = [
+    "components_figure",
+    "consistency_figure",
+    "consistency_table",
+    "mixture_weights_figure",
+    "monte_carlo_rmse_figure",
+    "normalised_errors_figure",
+    "plot_average_nees",
+    "plot_average_nis",
+]
+
+#: What to draw: label -> (a Monte Carlo result, the name of one of its configurations).
+Entries = Mapping[str, tuple[MonteCarlo, str]]
+#: Colour of a band a consistent estimator stays in.
+_BAND = "0.55"
+
+
+def _check(entries: Entries, *, same_runs: bool = False) -> int:
+    """Check the entries; return their number of runs (that of the first)."""
+    if not entries:
+        raise ValueError("entries must hold at least one (result, name)")
+    for label, (result, name) in entries.items():
+        if name not in result.names:
+            raise ValueError(f"{label!r}: {name!r} is not in the result {list(result.names)}")
+    runs = {result.runs for result, _ in entries.values()}
+    if same_runs and len(runs) > 1:
+        raise ValueError(f"the entries must share one number of runs for one band, got {runs}")
+    return next(iter(entries.values()))[0].runs
+
+
+def _colors(entries: Entries) -> dict[str, str]:
+    """The book's colour of each entry whose name has one; unused cycle colours for the rest."""
+    names = {label: name for label, (_, name) in entries.items()}
+    taken = {COLORS[name] for name in names.values() if name in COLORS}
+    free = iter([f"C{i}" for i in range(10) if f"C{i}" not in taken] * 2)
+    return {label: COLORS[name] if name in COLORS else next(free) for label, name in names.items()}
+
+
+def monte_carlo_rmse_figure(
+    entries: Entries,
+    *,
+    until: float | None = None,
+    log: bool = True,
+    height: float = 6.4,
+) -> Figure:
+    """The RMSE over the runs at each time, per state, with its 95 % confidence band.
+
+    The band is :meth:`~agv.evaluation.MonteCarlo.rmse_band`: where the true RMS error
+    lies, given the measured one, if the errors are zero-mean Gaussian.
+
+    Parameters
+    ----------
+    entries : mapping of label to (MonteCarlo, name)
+        The configurations to draw, with their legend labels.
+    until : float, optional
+        Last time shown, s.
+    log : bool
+        Logarithmic y axes.
+    height : float
+        Figure height, inches.
+    """
+    _check(entries)
+    colors = _colors(entries)
+    figure, axes = new_figure(3, 2, height=height, sharex=True)
+    for label, (result, name) in entries.items():
+        rms, band = result.rmse(name), result.rmse_band(name)
+        for index, ax in enumerate(axes.ravel()):
+            ax.plot(result.t, rms[:, index], color=colors[label], lw=1.0, label=label)
+            ax.fill_between(result.t, band[:, index, 0], band[:, index, 1],
+                            color=colors[label], alpha=0.25, lw=0)  # fmt: skip
+    for index, ax in enumerate(axes.ravel()):
+        ax.set_ylabel("RMSE " + STATE_LABELS[index])
+        if log:
+            ax.set_yscale("log")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    if until is not None:
+        axes[0, 0].set_xlim(0.0, until)
+    axes[0, 0].legend(loc="upper right", fontsize=7)
+    return figure
+
+
+def plot_average_nees(ax: Axes, entries: Entries, *, log: bool = True) -> Axes:
+    """The NEES averaged over the runs against time, with its two-sided 95 % band.
+
+    Parameters
+    ----------
+    ax : Axes
+    entries : mapping of label to (MonteCarlo, name)
+        The configurations to draw, with their legend labels; all of one number of runs.
+    log : bool
+        A logarithmic y axis (an over-confident filter's NEES is far above the band).
+    """
+    runs = _check(entries, same_runs=True)
+    colors = _colors(entries)
+    lower, upper = next(iter(entries.values()))[0].nees_band()
+    ax.axhspan(lower, upper, color=_BAND, alpha=0.35, lw=0, label=f"95 % band, {runs} runs")
+    for label, (result, name) in entries.items():
+        ax.plot(result.t, result.average_nees(name), color=colors[label], lw=1.0, label=label)
+    ax.set_ylabel(r"averaged NEES $\bar\varepsilon_x$")
+    ax.set_xlabel("time [s]")
+    if log:
+        ax.set_yscale("log")
+    return ax
+
+
+def plot_average_nis(ax: Axes, entries: Entries) -> Axes:
+    """The NIS averaged over the runs at each update, per degree of freedom, with its band.
+
+    An update's degrees of freedom are its samples, so the band of the averaged NIS moves
+    with them; divided by the mean number of samples, the averaged NIS is 1 for a
+    consistent filter, and its band (that of the first entry) is drawn around 1 as a
+    shaded step.
+
+    Parameters
+    ----------
+    ax : Axes
+    entries : mapping of label to (MonteCarlo, name)
+        Filters (a smoother has no innovations), with their legend labels; all of one
+        number of runs.
+    """
+    runs = _check(entries, same_runs=True)
+    colors = _colors(entries)
+    for number, (label, (result, name)) in enumerate(entries.items()):
+        time, average, band = result.average_nis(name)
+        dof = result.dof[name].sum(axis=0)
+        dof = dof[dof > 0] / runs
+        if number == 0:
+            ax.fill_between(time, band[:, 0] / dof, band[:, 1] / dof, step="mid", color=_BAND,
+                            alpha=0.35, lw=0, label=f"95 % band, {runs} runs")  # fmt: skip
+        ax.plot(time, average / dof, ".", ms=1.5, color=colors[label], label=label)
+    ax.set_ylabel("averaged NIS per sample")
+    ax.set_xlabel("time [s]")
+    ax.set_yscale("log")
+    return ax
+
+
+def consistency_figure(
+    entries: Entries,
+    *,
+    until: float | None = None,
+    nis: bool = True,
+    height: float | None = None,
+) -> Figure:
+    """The averaged NEES (top) and, for filters, the averaged NIS per sample (bottom), each
+    with the band of a consistent estimator.
+
+    Parameters
+    ----------
+    entries : mapping of label to (MonteCarlo, name)
+        The configurations to draw, with their legend labels; all of one number of runs.
+    until : float, optional
+        Last time shown, s.
+    nis : bool
+        Draw the NIS panel.
+    height : float, optional
+        Figure height, inches (3.2 per panel by default).
+    """
+    rows = 2 if nis else 1
+    figure, axes = new_figure(rows, 1, height=3.2 * rows if height is None else height,
+                              sharex=True)  # fmt: skip
+    plot_average_nees(axes[0, 0], entries)
+    if nis:
+        plot_average_nis(axes[1, 0], entries)
+        axes[0, 0].set_xlabel("")
+    for ax in axes[:, 0]:
+        ax.legend(loc="upper right", fontsize=7, ncols=2, markerscale=6)
+    if until is not None:
+        axes[0, 0].set_xlim(0.0, until)
+    return figure
+
+
+def normalised_errors_figure(
+    entries: Entries,
+    *,
+    until: float | None = None,
+    ncols: int | None = None,
+    height: float | None = None,
+) -> Figure:
+    """Each state's normalised error ``e_i^2 / P_ii``, averaged over the runs, against time:
+    one panel per entry, one line per state, with the 95 % band of an average of ``N``
+    chi-square variables of one degree of freedom.
+
+    Above the band the filter is over-confident about that state (its variance is smaller
+    than its squared error's mean); below it, conservative.
+
+    Parameters
+    ----------
+    entries : mapping of title to (MonteCarlo, name)
+        The configurations, one panel each, and the panels' titles.
+    until : float, optional
+        Last time shown, s.
+    ncols : int, optional
+        Panels per row (all in one row by default).
+    height : float, optional
+        Figure height, inches (3.4 per row by default).
+    """
+    _check(entries)
+    ncols = len(entries) if ncols is None else ncols
+    nrows = -(-len(entries) // ncols)
+    figure, axes = new_figure(nrows, ncols, height=3.4 * nrows if height is None else height,
+                              sharex=True, sharey=True)  # fmt: skip
+    for ax in axes.ravel()[len(entries) :]:
+        ax.set_visible(False)
+    for ax, (title, (result, name)) in zip(axes.ravel(), entries.items(), strict=False):
+        lower, upper = chi2.ppf([0.025, 0.975], result.runs) / result.runs
+        ax.axhspan(lower, upper, color=_BAND, alpha=0.35, lw=0,
+                   label=f"95 % band, {result.runs} runs")  # fmt: skip
+        values = result.normalised_errors(name)
+        for index, state in enumerate(STATE_LABELS):
+            ax.plot(result.t, values[:, index], color=f"C{index}", lw=0.9,
+                    label=state.split(" [")[0])  # fmt: skip
+        ax.set_title(title)
+        ax.set_yscale("log")
+        ax.set_xlabel("time [s]")
+        if until is not None:
+            ax.set_xlim(0.0, until)
+    for ax in axes[:, 0]:
+        ax.set_ylabel(r"mean of $e_i^2 / P_{ii}$")
+    axes.ravel()[len(entries) - 1].legend(loc="upper right", fontsize=7, ncols=2)
+    return figure
+
+
+def components_figure(
+    components: Sequence[int],
+    fractions: Mapping[str, ArrayLike],
+    rmse: Mapping[str, ArrayLike],
+    *,
+    targets: Mapping[str, float] | None = None,
+    rmse_label: str = "RMSE, relative to one component",
+    height: float = 3.4,
+) -> Figure:
+    """Measures of a Gaussian-sum filter against its number of components ``K``.
+
+    Left: fractions (of grid steps with the averaged NEES in its band, of updates with the
+    NIS in its band, ...), with the targets as dashed lines of the same colour. Right:
+    RMSEs.
+
+    Parameters
+    ----------
+    components : sequence of int
+        The values of ``K``, in increasing order.
+    fractions : mapping of label to array_like of shape (len(components),)
+        Fractions in [0, 1].
+    rmse : mapping of label to array_like of shape (len(components),)
+        RMSEs (for example of each state over a window, divided by the one-component
+        filter's, so that states of different units share the axis).
+    targets : mapping of label to float, optional
+        A target for some of ``fractions``' labels.
+    rmse_label : str
+        The right axis's label.
+    height : float
+        Figure height, inches.
+    """
+    components = np.asarray(components)
+    targets = {} if targets is None else dict(targets)
+    figure, axes = new_figure(1, 2, height=height, sharex=True)
+    left, right = axes[0]
+    for ax, series, marker, offset in (
+        (left, fractions, "o-", 0),
+        (right, rmse, "s-", len(fractions)),
+    ):
+        for number, (label, values) in enumerate(series.items()):
+            values = np.asarray(values, dtype=float)
+            if values.shape != components.shape:
+                raise ValueError(f"{label!r} must have one value per K, got {values.shape}")
+            color = f"C{number + offset}"
+            ax.plot(components, values, marker, color=color, label=label)
+            if ax is left and label in targets:
+                ax.axhline(targets[label], color=color, ls="--", lw=0.9)
+    left.set_ylabel("fraction inside the 95 % band")
+    left.set_ylim(0.0, 1.02)
+    right.set_ylabel(rmse_label)
+    for ax in axes[0]:
+        ax.set_xlabel("components $K$")
+        ax.set_xticks(components)
+        ax.legend(loc="best", fontsize=7)
+    return figure
+
+
+def mixture_weights_figure(
+    time: ArrayLike,
+    weights: ArrayLike,
+    *,
+    quantiles: tuple[float, float] = (0.1, 0.9),
+    height: float = 3.0,
+) -> Figure:
+    """How many components of a Gaussian sum count, against time: the effective number
+    ``1 / sum_c w_c^2`` over runs, its median and a quantile band.
+
+    Parameters
+    ----------
+    time : array_like, shape (J,)
+        The events' times, s.
+    weights : array_like, shape (N, K, J)
+        The components' weights after each event, in each of ``N`` runs (a Gaussian-sum
+        filter result's ``weights``).
+    quantiles : (float, float)
+        The band's quantiles over the runs.
+    height : float
+        Figure height, inches.
+    """
+    time = np.asarray(time, dtype=float)
+    weights = np.asarray(weights, dtype=float)
+    if weights.ndim != 3 or weights.shape[-1] != time.size:
+        raise ValueError(f"weights must have shape (N, K, {time.size}), got {weights.shape}")
+    effective = 1.0 / np.sum(weights**2, axis=1)
+    low, high = np.quantile(effective, quantiles, axis=0)
+    figure, axes = new_figure(1, 1, height=height)
+    ax = axes[0, 0]
+    band = f"{quantiles[0]:.0%} to {quantiles[1]:.0%} of {weights.shape[0]} runs"
+    ax.fill_between(time, low, high, color="C0", alpha=0.25, lw=0, label=band)
+    ax.plot(time, np.median(effective, axis=0), color="C0", label="median")
+    ax.axhline(weights.shape[1], color="0.5", lw=0.8, ls=":", label=f"$K$ = {weights.shape[1]}")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(r"effective components $1/\sum_c w_c^2$")
+    ax.set_ylim(0.0, weights.shape[1] + 0.5)
+    ax.legend(loc="upper right", fontsize=8)
+    return figure
+
+
+def consistency_table(entries: Entries, *, late: float = 10.0, after: float = 5.0) -> str:
+    """One Markdown row per entry: its RMSE after ``late`` per state, in thousandths of the
+    states' units, its mean NEES over the run, the fractions of grid steps with the
+    averaged NEES in its band (over the run and from ``after`` on), the fraction of
+    updates with the averaged NIS in its band, and its CPU time per run; each number with
+    two significant digits.
+
+    Parameters
+    ----------
+    entries : mapping of label to (MonteCarlo, name)
+        The configurations, in the table's order, with their labels.
+    late, after : float
+        Times, s.
+    """
+    _check(entries)
+    header = ["configuration", "runs", *(_milli(label) for label in STATE_LABELS)]
+    header += ["mean NEES", "NEES in band", f"after {after:g} s", "NIS in band", "CPU [ms/run]"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for label, (result, name) in entries.items():
+        shown = result.t >= late
+        rms = 1e3 * np.sqrt(np.mean(result.errors[name][:, shown] ** 2, axis=(0, 1)))
+        nis = result.nis_inside(name) if result.nis[name] is not None else np.nan
+        values = [
+            *rms,
+            np.mean(result.average_nees(name)),
+            result.nees_inside(name),
+            result.nees_inside(name, after=after),
+            nis,
+            1e3 * result.seconds[name],
+        ]
+        cells = [label, str(result.runs), *(_significant(value) for value in values)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _significant(value: float, digits: int = 2) -> str:
+    """A number with ``digits`` significant digits, never in exponent form; "-" for NaN."""
+    if np.isnan(value):
+        return "-"
+    text = np.format_float_positional(
+        float(value), precision=digits, unique=False, fractional=False, trim="k"
+    )
+    return text.rstrip(".")
+
+
+def _milli(label: str) -> str:
+    """A state's label with its unit in thousandths: ``[m]`` -> ``[mm]``."""
+    symbol, unit = label.split(" [")
+    return f"{symbol} [m{unit}"

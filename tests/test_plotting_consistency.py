@@ -1,0 +1,166 @@
+"""The Monte Carlo figures draw the result's RMSE, NEES, NIS and normalised errors, with
+their bands; the table holds one configuration a row."""
+
+from dataclasses import replace
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from agv import plotting
+from agv.evaluation import MonteCarlo
+from agv.scenario import case_study
+
+RUNS, STEPS, UPDATES = 40, 11, 5
+
+
+def _result():
+    """A made-up result: 'ekf' with errors of exactly one standard deviation and 'report'
+    with ten; every update has two samples, at 0.1 s, 0.2 s, ..."""
+    scenario = replace(case_study(), duration=0.5)
+    t = scenario.grid
+    assert t.size == STEPS
+    signs = np.where(np.arange(RUNS) % 2, 1.0, -1.0)[:, None, None]
+    sigma = np.arange(1.0, 7.0) * 1e-2
+    unit = signs * np.broadcast_to(sigma, (RUNS, STEPS, 6))
+    errors = {"ekf": unit, "report": 10 * unit, "rts": unit}
+    variances = {name: np.broadcast_to(sigma**2, (RUNS, STEPS, 6)) for name in errors}
+    nees = {name: np.sum(e**2 / variances[name], axis=-1) for name, e in errors.items()}
+    dof = np.full((RUNS, UPDATES), 2)
+    nis = {"ekf": np.full((RUNS, UPDATES), 2.0), "report": np.full((RUNS, UPDATES), 20.0)}
+    time = 0.1 * np.arange(1, UPDATES + 1)
+    return MonteCarlo(
+        scenario=scenario, seed=0, start="fixed", t=t, truth=np.zeros((RUNS, STEPS, 6)),
+        names=tuple(errors), errors=errors, variances=variances, nees=nees,
+        nis={**nis, "rts": None}, dof={"ekf": dof, "report": dof, "rts": None},
+        event_time={"ekf": time, "report": time, "rts": None},
+        seconds={"ekf": 0.011, "report": 0.005, "rts": 0.015}, truth_seconds=0.006,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def result():
+    return _result()
+
+
+def test_rmse_figure_draws_each_rmse_with_its_band(result):
+    figure = plotting.monte_carlo_rmse_figure(
+        {"EKF": (result, "ekf"), "report's": (result, "report")}
+    )
+    assert len(figure.axes) == 6
+    for index, ax in enumerate(figure.axes):
+        ekf, report = ax.lines
+        np.testing.assert_allclose(ekf.get_ydata(), (index + 1) * 1e-2)
+        np.testing.assert_allclose(report.get_ydata(), (index + 1) * 1e-1)
+        band = ax.collections[0].get_paths()[0].vertices[:, 1]
+        low, high = np.sqrt(RUNS / chi2.ppf([0.975, 0.025], RUNS)) * (index + 1) * 1e-2
+        np.testing.assert_allclose([band.min(), band.max()], [low, high])
+        assert ax.get_ylabel().startswith("RMSE") and "[" in ax.get_ylabel()
+    assert figure.axes[0].lines[0].get_color() == plotting.COLORS["ekf"]
+    assert figure.axes[-1].get_xlabel() == "time [s]"
+    plt.close(figure)
+
+
+def test_consistency_figure_draws_the_nees_and_the_nis_per_sample_in_their_bands(result):
+    figure = plotting.consistency_figure({"EKF": (result, "ekf"), "report's": (result, "report")})
+    nees_ax, nis_ax = figure.axes
+    np.testing.assert_allclose(nees_ax.lines[0].get_ydata(), 6.0)
+    np.testing.assert_allclose(nees_ax.lines[1].get_ydata(), 600.0)
+    lower, upper = chi2.ppf([0.025, 0.975], 6 * RUNS) / RUNS
+    band = nees_ax.patches[0].get_path().vertices @ np.eye(2)
+    corners = nees_ax.patches[0].get_patch_transform().transform(band)
+    np.testing.assert_allclose(sorted(set(np.round(corners[:, 1], 9))), [lower, upper])
+    # NIS divided by the two samples of each update: 1 for the EKF, 10 for the other.
+    np.testing.assert_allclose(nis_ax.lines[0].get_ydata(), 1.0)
+    np.testing.assert_allclose(nis_ax.lines[1].get_ydata(), 10.0)
+    np.testing.assert_allclose(nis_ax.lines[0].get_xdata(), result.event_time["ekf"])
+    nis_band = nis_ax.collections[0].get_paths()[0].vertices[:, 1]
+    expected = chi2.ppf([0.025, 0.975], 2 * RUNS) / RUNS / 2
+    np.testing.assert_allclose([nis_band.min(), nis_band.max()], expected)
+    labels = [text.get_text() for text in nees_ax.get_legend().get_texts()]
+    assert labels == [f"95 % band, {RUNS} runs", "EKF", "report's"]
+    assert nis_ax.get_xlabel() == "time [s]" and nis_ax.get_ylabel()
+    plt.close(figure)
+
+
+def test_consistency_figure_of_a_smoother_has_no_nis(result):
+    figure = plotting.consistency_figure({"RTS": (result, "rts")}, nis=False, until=0.3)
+    assert len(figure.axes) == 1
+    assert figure.axes[0].get_xlim() == (0.0, 0.3)
+    plt.close(figure)
+    with pytest.raises(ValueError, match="smoother"):
+        plotting.consistency_figure({"RTS": (result, "rts")})
+    with pytest.raises(ValueError, match="not in the result"):
+        plotting.consistency_figure({"UKF": (result, "ukf")})
+    fewer = replace(result, truth=result.truth[:10])
+    with pytest.raises(ValueError, match="one number of runs"):
+        plotting.consistency_figure({"EKF": (result, "ekf"), "fewer": (fewer, "ekf")})
+
+
+def test_normalised_errors_figure_draws_each_state_in_each_configuration(result):
+    figure = plotting.normalised_errors_figure(
+        {"EKF": (result, "ekf"), "report's": (result, "report")}
+    )
+    ekf, report = figure.axes
+    assert len(ekf.lines) == 6
+    for line in ekf.lines:
+        np.testing.assert_allclose(line.get_ydata(), 1.0)
+    for line in report.lines:
+        np.testing.assert_allclose(line.get_ydata(), 100.0)
+    assert (ekf.get_title(), report.get_title()) == ("EKF", "report's")
+    legend = [text.get_text() for text in report.get_legend().get_texts()]
+    assert legend[1:] == [label.split(" [")[0] for label in plotting.STATE_LABELS]
+    assert ekf.get_yscale() == "log" and ekf.get_xlabel() == "time [s]"
+    plt.close(figure)
+
+
+def test_components_figure_draws_the_measures_against_the_components():
+    components = [1, 3, 9]
+    figure = plotting.components_figure(
+        components, {"NEES after 5 s": [0.5, 0.8, 0.9]}, {"y": [1.0, 0.7, 0.6]},
+        targets={"NEES after 5 s": 0.9},
+    )  # fmt: skip
+    left, right = figure.axes
+    np.testing.assert_allclose(left.lines[0].get_xdata(), components)
+    np.testing.assert_allclose(left.lines[0].get_ydata(), [0.5, 0.8, 0.9])
+    np.testing.assert_allclose(left.lines[1].get_ydata(), 0.9)  # the target
+    np.testing.assert_allclose(right.lines[0].get_ydata(), [1.0, 0.7, 0.6])
+    assert list(left.get_xticks()) == components
+    assert left.get_xlabel() == "components $K$"
+    plt.close(figure)
+    with pytest.raises(ValueError, match="one value per K"):
+        plotting.components_figure(components, {"a": [0.5]}, {})
+
+
+def test_mixture_weights_figure_counts_the_components_that_carry_weight():
+    time = np.array([0.0, 1.0, 2.0])
+    weights = np.zeros((4, 3, 3))
+    weights[:, :, 0] = 1 / 3  # all three count
+    weights[:, :2, 1] = 0.5  # two do
+    weights[:, 0, 2] = 1.0  # one does
+    figure = plotting.mixture_weights_figure(time, weights)
+    ax = figure.axes[0]
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), [3.0, 2.0, 1.0])
+    np.testing.assert_allclose(ax.lines[1].get_ydata(), 3.0)  # K
+    assert ax.get_xlabel() == "time [s]" and "4 runs" in ax.get_legend().get_texts()[0].get_text()
+    plt.close(figure)
+    with pytest.raises(ValueError, match="shape"):
+        plotting.mixture_weights_figure(time, weights[0])
+
+
+def test_consistency_table_has_one_row_per_configuration(result):
+    entries = {"report's": (result, "report"), "RTS": (result, "rts")}
+    table = plotting.consistency_table(entries, late=0.2, after=0.2)
+    header, rule, report, rts = table.splitlines()
+    assert header.split(" | ")[2] == "$x$ [mm]"
+    cells = [cell.strip() for cell in report.strip("|").split("|")]
+    assert cells[:3] == ["report's", str(RUNS), "100"]  # 10 sigma of 10 mm, in mm
+    assert cells[-5:] == ["600", "0.0", "0.0", "0.0", "5.0"]
+    assert rts.strip("| ").split(" | ")[-2] == "-"  # a smoother has no NIS
+    assert len(rule.split("|")) == len(header.split("|"))
+    assert header.split(" | ")[-3] == "after 0.2 s"
