@@ -250,7 +250,7 @@ def normalised_errors_figure(
             ax.set_xlim(0.0, until)
     for ax in axes[:, 0]:
         ax.set_ylabel(r"mean of $e_i^2 / P_{ii}$")
-    axes.ravel()[len(entries) - 1].legend(loc="upper right", fontsize=7, ncols=2)
+    axes.ravel()[len(entries) - 1].legend(loc="lower right", fontsize=7, ncols=2)
     return figure
 
 
