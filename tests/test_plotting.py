@@ -80,8 +80,8 @@ def test_the_figure_modules_export_distinct_names():
     """agv.plotting re-exports every module's names: none may hide another's."""
     import itertools
 
-    from agv.plotting import comparison, estimation, filtering, style, vehicle
+    from agv.plotting import comparison, estimation, filtering, robustness, style, vehicle
 
-    modules = (comparison, estimation, filtering, style, vehicle)
+    modules = (comparison, estimation, filtering, robustness, style, vehicle)
     for first, second in itertools.combinations(modules, 2):
         assert not set(first.__all__) & set(second.__all__), (first, second)

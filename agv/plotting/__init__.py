@@ -6,7 +6,8 @@ chapter can combine them freely. The functions live in one module per part of th
 (:mod:`agv.plotting.vehicle` for the model chapters, :mod:`agv.plotting.estimation`
 for the estimators' errors and paths, :mod:`agv.plotting.filtering` for how the filters
 work: their timelines, innovations and settings, :mod:`agv.plotting.comparison` for the
-unscented transform and the comparison of the estimators) and are all reachable from here.
+unscented transform and the comparison of the estimators, :mod:`agv.plotting.robustness`
+for the filters on bad data) and are all reachable from here.
 """
 
 from agv.plotting.comparison import *  # noqa: F403
@@ -15,6 +16,8 @@ from agv.plotting.estimation import *  # noqa: F403
 from agv.plotting.estimation import __all__ as _estimation_names
 from agv.plotting.filtering import *  # noqa: F403
 from agv.plotting.filtering import __all__ as _filtering_names
+from agv.plotting.robustness import *  # noqa: F403
+from agv.plotting.robustness import __all__ as _robustness_names
 from agv.plotting.style import *  # noqa: F403
 from agv.plotting.style import __all__ as _style_names
 from agv.plotting.vehicle import *  # noqa: F403
@@ -26,4 +29,5 @@ __all__ = [
     *_estimation_names,
     *_filtering_names,
     *_comparison_names,
+    *_robustness_names,
 ]

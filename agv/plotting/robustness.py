@@ -1,0 +1,235 @@
+"""The bad-data chapter's figures: the filters on spoiled data, against the clean runs.
+
+* :func:`rmse_ratio_figure`: the RMSE over runs on spoiled data over that on clean data,
+  against time, per state, with a target ratio;
+* :func:`gate_lockout_figure`: one run's errors with their bands and the samples the gate
+  rejected, for a few filters side by side;
+* :func:`outage_figure`: RMSE and standard deviation of two states around a sensor
+  outage, with and without it;
+* :func:`recovery_figure`: how many runs have one state's error within a tolerance, and
+  the median error, against time, after a wrong start.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
+
+from agv.plotting.style import COLORS, STATE_LABELS, new_figure
+
+__all__ = ["gate_lockout_figure", "outage_figure", "recovery_figure", "rmse_ratio_figure"]
+
+#: Short names of the states, for titles and legends.
+_STATE_SYMBOLS = (r"$x$", r"$y$", r"$\theta$", r"$\psi$", r"$\dot\psi$", r"$\dot\varphi$")
+
+
+def _unit(state: int) -> str:
+    """The unit of a state's label, with its brackets: ``"[m]"``."""
+    return "[" + STATE_LABELS[state].split("[")[1]
+
+
+def _runs_states(value: ArrayLike, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.ndim != 3 or array.shape[-1] != 6:
+        raise ValueError(f"{name} must have shape (runs, K, 6), got {array.shape}")
+    return array
+
+
+def _rms(error: np.ndarray) -> np.ndarray:
+    """Root mean square over the runs (axis 0)."""
+    return np.sqrt(np.mean(error**2, axis=0))
+
+
+def rmse_ratio_figure(
+    t: ArrayLike,
+    reference: ArrayLike,
+    spoiled: Mapping[str, ArrayLike],
+    *,
+    states: Sequence[int] = (0, 1, 2),
+    target: float | None = None,
+    height: float = 3.0,
+) -> Figure:
+    """The RMSE over runs on spoiled data divided by the RMSE on clean data, per state.
+
+    Parameters
+    ----------
+    t : array_like, shape (K,)
+        Time, s.
+    reference : array_like, shape (runs, K, 6)
+        Errors (estimate minus truth) of the estimator on the clean data.
+    spoiled : mapping of label to array_like, shape (runs, K, 6)
+        Errors on spoiled data of the same runs, one entry per estimator or setting.
+    states : sequence of int
+        The states drawn, one panel each.
+    target : float, optional
+        A ratio to mark with a dotted line.
+    height : float
+        Figure height, inches.
+
+    Returns
+    -------
+    Figure
+        One axes per state, logarithmic ratio, a dashed line at 1.
+    """
+    t = np.asarray(t, dtype=float)
+    clean = _rms(_runs_states(reference, "reference"))
+    figure, axes = new_figure(1, len(states), height=height, sharey=True)
+    for number, (label, error) in enumerate(spoiled.items()):
+        ratio = _rms(_runs_states(error, f"spoiled[{label!r}]")) / clean
+        for ax, state in zip(axes[0], states, strict=True):
+            ax.plot(t, ratio[:, state], color=f"C{number}", lw=1.1, label=label)
+    for ax, state in zip(axes[0], states, strict=True):
+        ax.axhline(1.0, color="0.4", lw=0.8, ls="--")
+        if target is not None:
+            ax.axhline(target, color="0.2", lw=0.9, ls=":", label=f"ratio {target:g}")
+        ax.set_yscale("log")
+        ax.set_title(_STATE_SYMBOLS[state])
+        ax.set_xlabel("time [s]")
+    axes[0, 0].set_ylabel("RMSE spoiled / RMSE clean [-]")
+    axes[0, -1].legend(loc="upper right", fontsize=7)
+    return figure
+
+
+def gate_lockout_figure(
+    t: ArrayLike,
+    estimates: Mapping[str, tuple[ArrayLike, ArrayLike, ArrayLike]],
+    *,
+    states: Sequence[int] = (1, 2),
+    height: float = 5.4,
+) -> Figure:
+    """One run's errors with their +/- 3 sigma bands, and the samples a gate rejected.
+
+    Parameters
+    ----------
+    t : array_like, shape (K,)
+        Time, s.
+    estimates : mapping of label to (error, cov, rejected_times)
+        For each filter: its errors (K, 6), covariances (K, 6, 6) and the times of the
+        samples its gate rejected (any length). One column per filter.
+    states : sequence of int
+        The states whose errors are drawn, one row each; a last row counts the rejected
+        samples against time.
+    height : float
+        Figure height, inches.
+    """
+    t = np.asarray(t, dtype=float)
+    columns = len(estimates)
+    figure, axes = new_figure(len(states) + 1, columns, height=height, sharex=True)
+    for column, (label, (error, cov, rejected)) in enumerate(estimates.items()):
+        color = COLORS.get(label.lower(), f"C{column}")
+        error = np.asarray(error, dtype=float)
+        sigma = np.sqrt(np.diagonal(np.asarray(cov, dtype=float), axis1=-2, axis2=-1))
+        for row, state in enumerate(states):
+            ax = axes[row, column]
+            ax.fill_between(
+                t, -3 * sigma[:, state], 3 * sigma[:, state], color=color, alpha=0.2, lw=0,
+                label=r"$\pm 3\sigma$",
+            )  # fmt: skip
+            ax.plot(t, error[:, state], color=color, lw=1.0, label="error")
+            ax.set_ylabel(f"error of {STATE_LABELS[state]}")
+        times = np.sort(np.asarray(rejected, dtype=float))
+        counter = axes[-1, column]
+        counter.step(
+            np.r_[t[0], times, t[-1]], np.r_[0, np.arange(1, times.size + 1), times.size],
+            where="post", color=color,
+        )  # fmt: skip
+        counter.set_ylabel("samples rejected")
+        counter.set_xlabel("time [s]")
+        axes[0, column].set_title(f"{label}: {times.size} rejected")
+        axes[0, column].legend(loc="upper right", fontsize=7)
+    return figure
+
+
+def outage_figure(
+    t: ArrayLike,
+    cases: Mapping[str, tuple[ArrayLike, ArrayLike]],
+    *,
+    window: tuple[float, float],
+    shown: tuple[float, float] | None = None,
+    states: Sequence[int] = (0, 1),
+    height: float = 3.2,
+) -> Figure:
+    """RMSE over runs (solid) and the filters' own standard deviation (dashed), around an
+    outage, per state.
+
+    Parameters
+    ----------
+    t : array_like, shape (K,)
+        Time, s.
+    cases : mapping of label to (error, variance)
+        Errors (runs, K, 6) and the covariances' diagonals (runs, K, 6); the standard
+        deviation drawn is the root of the variance averaged over the runs.
+    window : (float, float)
+        The outage, s, shaded.
+    shown : (float, float), optional
+        The time range shown, s (the whole run by default).
+    states : sequence of int
+        One panel per state.
+    height : float
+        Figure height, inches.
+    """
+    t = np.asarray(t, dtype=float)
+    figure, axes = new_figure(1, len(states), height=height, sharex=True)
+    for ax, state in zip(axes[0], states, strict=True):
+        ax.axvspan(*window, color="0.85", lw=0, label="outage")
+        for number, (label, (error, variance)) in enumerate(cases.items()):
+            color = f"C{number}"
+            rmse = _rms(_runs_states(error, f"cases[{label!r}] error"))
+            spread = np.sqrt(np.mean(_runs_states(variance, f"cases[{label!r}] variance"), 0))
+            ax.plot(t, rmse[:, state], color=color, lw=1.2, label=f"{label}: RMSE")
+            ax.plot(t, spread[:, state], color=color, lw=1.0, ls="--", label=rf"{label}: $\sigma$")
+        ax.set_yscale("log")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(f"{_STATE_SYMBOLS[state]} {_unit(state)}")
+        if shown is not None:
+            ax.set_xlim(*shown)
+    axes[0, 0].legend(loc="upper left", fontsize=7)
+    return figure
+
+
+def recovery_figure(
+    t: ArrayLike,
+    errors: Mapping[str, ArrayLike],
+    *,
+    tolerance: float,
+    state: int = 2,
+    height: float = 3.2,
+) -> Figure:
+    """After a wrong start: the median of one state's absolute error over the runs, and
+    the fraction of runs whose error is within a tolerance, against time.
+
+    Parameters
+    ----------
+    t : array_like, shape (K,)
+        Time, s.
+    errors : mapping of label to array_like, shape (runs, K, 6)
+        Each estimator's errors.
+    tolerance : float
+        Positive, in the state's unit; a dotted line on the left panel.
+    state : int
+        The state drawn (the heading by default).
+    height : float
+        Figure height, inches.
+    """
+    if not tolerance > 0:
+        raise ValueError(f"tolerance must be positive, got {tolerance}")
+    t = np.asarray(t, dtype=float)
+    figure, axes = new_figure(1, 2, height=height, sharex=True)
+    median_ax, within_ax = axes[0]
+    for number, (label, error) in enumerate(errors.items()):
+        size = np.abs(_runs_states(error, f"errors[{label!r}]")[..., state])
+        color = COLORS.get(label.lower(), f"C{number}")
+        median_ax.plot(t, np.median(size, axis=0), color=color, lw=1.1, label=label)
+        within_ax.plot(t, np.mean(size <= tolerance, axis=0), color=color, lw=1.1, label=label)
+    median_ax.axhline(tolerance, color="0.2", lw=0.9, ls=":", label="tolerance")
+    median_ax.set_yscale("log")
+    median_ax.set_ylabel(f"median |error of {_STATE_SYMBOLS[state]}| {_unit(state)}")
+    within_ax.set_ylabel("fraction of runs within tolerance [-]")
+    within_ax.set_ylim(-0.02, 1.02)
+    for ax in axes[0]:
+        ax.set_xlabel("time [s]")
+    median_ax.legend(loc="upper right", fontsize=7)
+    return figure

@@ -1,0 +1,94 @@
+"""The bad-data figures draw what they are given (not how it looks)."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from agv import plotting
+
+
+def _errors(scale, runs=4, steps=11):
+    error = np.ones((runs, steps, 6)) * scale
+    error[::2] *= -1  # the RMS does not see the sign
+    return error
+
+
+def test_rmse_ratio_figure_divides_the_rms_of_each_state_by_the_clean_one():
+    t = np.linspace(0, 5, 11)
+    clean = _errors(np.arange(1.0, 7.0))
+    figure = plotting.rmse_ratio_figure(
+        t, clean, {"gate off": 4 * clean, "gate on": clean}, states=(0, 2), target=1.5
+    )
+    assert len(figure.axes) == 2
+    for ax in figure.axes:
+        ratios = [line.get_ydata() for line in ax.lines if line.get_label().startswith("gate")]
+        np.testing.assert_allclose(ratios[0], 4.0)
+        np.testing.assert_allclose(ratios[1], 1.0)
+        assert ax.get_yscale() == "log" and ax.get_xlabel() == "time [s]"
+    assert [ax.get_title() for ax in figure.axes] == [r"$x$", r"$\theta$"]
+    labels = [text.get_text() for text in figure.axes[-1].get_legend().get_texts()]
+    assert labels == ["gate off", "gate on", "ratio 1.5"]
+    with pytest.raises(ValueError, match="reference"):
+        plotting.rmse_ratio_figure(t, clean[0], {"a": clean})
+    plt.close(figure)
+
+
+def test_gate_lockout_figure_draws_errors_bands_and_the_count_of_rejections():
+    t = np.linspace(0, 2, 21)
+    error = np.tile(np.linspace(0, 1, 21)[:, None], (1, 6))
+    cov = np.broadcast_to(np.eye(6) * 0.01, (21, 6, 6))
+    figure = plotting.gate_lockout_figure(
+        t, {"EKF": (error, cov, [0.5, 0.2, 1.0]), "GS-EKF": (error, cov, [])}, states=(1, 2)
+    )
+    axes = np.array(figure.axes).reshape(3, 2)
+    np.testing.assert_allclose(axes[0, 0].lines[0].get_ydata(), error[:, 1])
+    band = axes[1, 0].collections[0].get_paths()[0].vertices[:, 1]
+    np.testing.assert_allclose([band.min(), band.max()], [-0.3, 0.3])
+    counter = axes[2, 0].lines[0]
+    np.testing.assert_allclose(counter.get_xdata(), [0.0, 0.2, 0.5, 1.0, 2.0])
+    np.testing.assert_allclose(counter.get_ydata(), [0, 1, 2, 3, 3])
+    assert axes[0, 0].get_title() == "EKF: 3 rejected"
+    assert axes[0, 1].get_title() == "GS-EKF: 0 rejected"
+    assert "[m]" in axes[0, 0].get_ylabel() and "[rad]" in axes[1, 0].get_ylabel()
+    assert axes[2, 1].get_xlabel() == "time [s]"
+    plt.close(figure)
+
+
+def test_outage_figure_draws_the_rmse_and_the_mean_sigma_with_the_window():
+    t = np.linspace(10, 20, 11)
+    error = _errors(np.arange(1.0, 7.0))
+    variance = np.ones((4, 11, 6)) * 4.0
+    variance[:2] = 12.0  # mean 8: sigma sqrt(8)
+    figure = plotting.outage_figure(
+        t, {"outage": (error, variance)}, window=(12.0, 14.0), shown=(11.0, 19.0)
+    )
+    x_ax, y_ax = figure.axes
+    rmse, sigma = (line.get_ydata() for line in y_ax.lines)
+    np.testing.assert_allclose(rmse, 2.0)
+    np.testing.assert_allclose(sigma, np.sqrt(8.0))
+    shaded = y_ax.patches[0]
+    assert (shaded.get_x(), shaded.get_x() + shaded.get_width()) == (12.0, 14.0)
+    assert x_ax.get_xlim() == (11.0, 19.0)
+    assert "[m]" in x_ax.get_ylabel() and "[m]" in y_ax.get_ylabel()
+    labels = [text.get_text() for text in x_ax.get_legend().get_texts()]
+    assert labels == ["outage", "outage: RMSE", r"outage: $\sigma$"]
+    plt.close(figure)
+
+
+def test_recovery_figure_counts_the_runs_within_the_tolerance():
+    t = np.linspace(0, 3, 4)
+    error = np.zeros((4, 4, 6))
+    error[:, :, 2] = [[1.0, 0.5, 0.01, 0.0]] * 3 + [[1.0, 1.0, 1.0, 1.0]]
+    figure = plotting.recovery_figure(t, {"EKF": error}, tolerance=0.02)
+    median_ax, within_ax = figure.axes
+    np.testing.assert_allclose(median_ax.lines[0].get_ydata(), [1.0, 0.5, 0.01, 0.0])
+    np.testing.assert_allclose(within_ax.lines[0].get_ydata(), [0.0, 0.0, 0.75, 0.75])
+    assert median_ax.lines[0].get_color() == plotting.COLORS["ekf"]
+    assert "[rad]" in median_ax.get_ylabel() and "[-]" in within_ax.get_ylabel()
+    with pytest.raises(ValueError, match="tolerance"):
+        plotting.recovery_figure(t, {"EKF": error}, tolerance=0.0)
+    plt.close(figure)
