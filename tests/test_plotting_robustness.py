@@ -11,6 +11,32 @@ import pytest
 from agv import plotting
 
 
+def test_spoiled_samples_figure_marks_the_moved_and_the_missing_samples():
+    from agv import faults
+    from agv.measurements import Measurements
+
+    times = np.round(np.arange(0, 1.0001, 0.05), 12)
+    clean = Measurements.from_samples({"x": (times, times), "d_a": (times, 2 * times)})
+    moved = faults.outliers(clean, np.random.default_rng(0), sensors=["x"], fraction=0.2)
+    spoiled = faults.outage(moved, sensors=["d_a"], start=0.5, end=0.7)
+    figure = plotting.spoiled_samples_figure(clean, spoiled)
+    x_ax, range_ax = figure.axes
+    kept, crosses, ticks = x_ax.lines
+    assert len(crosses.get_xdata()) == 4 and len(kept.get_xdata()) == times.size - 4
+    assert len(ticks.get_xdata()) == 0
+    values = spoiled.of("x")[1]
+    np.testing.assert_allclose(crosses.get_ydata(), values[values != times])
+    np.testing.assert_allclose(range_ax.lines[2].get_xdata(), [0.5, 0.55, 0.6, 0.65])
+    labels = [text.get_text() for text in range_ax.get_legend().get_texts()]
+    assert labels == ["samples", "moved: 0", "missing: 4"]
+    assert range_ax.get_ylabel() == plotting.SENSOR_LABELS["d_a"]
+    with pytest.raises(ValueError, match="single run"):
+        plotting.spoiled_samples_figure(
+            Measurements.stack([clean, clean]), Measurements.stack([spoiled, spoiled])
+        )
+    plt.close(figure)
+
+
 def _errors(scale, runs=4, steps=11):
     error = np.ones((runs, steps, 6)) * scale
     error[::2] *= -1  # the RMS does not see the sign
@@ -20,20 +46,19 @@ def _errors(scale, runs=4, steps=11):
 def test_rmse_ratio_figure_divides_the_rms_of_each_state_by_the_clean_one():
     t = np.linspace(0, 5, 11)
     clean = _errors(np.arange(1.0, 7.0))
-    figure = plotting.rmse_ratio_figure(
-        t, clean, {"gate off": 4 * clean, "gate on": clean}, states=(0, 2), target=1.5
-    )
+    pairs = {"gate off": (4 * clean, clean), "gate on": (clean, 2 * clean)}
+    figure = plotting.rmse_ratio_figure(t, pairs, states=(0, 2), target=1.5)
     assert len(figure.axes) == 2
     for ax in figure.axes:
         ratios = [line.get_ydata() for line in ax.lines if line.get_label().startswith("gate")]
         np.testing.assert_allclose(ratios[0], 4.0)
-        np.testing.assert_allclose(ratios[1], 1.0)
+        np.testing.assert_allclose(ratios[1], 0.5)
         assert ax.get_yscale() == "log" and ax.get_xlabel() == "time [s]"
     assert [ax.get_title() for ax in figure.axes] == [r"$x$", r"$\theta$"]
     labels = [text.get_text() for text in figure.axes[-1].get_legend().get_texts()]
     assert labels == ["gate off", "gate on", "ratio 1.5"]
-    with pytest.raises(ValueError, match="reference"):
-        plotting.rmse_ratio_figure(t, clean[0], {"a": clean})
+    with pytest.raises(ValueError, match="clean"):
+        plotting.rmse_ratio_figure(t, {"a": (clean, clean[0])})
     plt.close(figure)
 
 
@@ -87,7 +112,6 @@ def test_recovery_figure_counts_the_runs_within_the_tolerance():
     median_ax, within_ax = figure.axes
     np.testing.assert_allclose(median_ax.lines[0].get_ydata(), [1.0, 0.5, 0.01, 0.0])
     np.testing.assert_allclose(within_ax.lines[0].get_ydata(), [0.0, 0.0, 0.75, 0.75])
-    assert median_ax.lines[0].get_color() == plotting.COLORS["ekf"]
     assert "[rad]" in median_ax.get_ylabel() and "[-]" in within_ax.get_ylabel()
     with pytest.raises(ValueError, match="tolerance"):
         plotting.recovery_figure(t, {"EKF": error}, tolerance=0.0)

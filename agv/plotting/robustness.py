@@ -1,5 +1,7 @@
 """The bad-data chapter's figures: the filters on spoiled data, against the clean runs.
 
+* :func:`spoiled_samples_figure`: one run's samples of some sensors, with the spoiled ones
+  marked (moved, or missing);
 * :func:`rmse_ratio_figure`: the RMSE over runs on spoiled data over that on clean data,
   against time, per state, with a target ratio;
 * :func:`gate_lockout_figure`: one run's errors with their bands and the samples the gate
@@ -18,9 +20,17 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
-from agv.plotting.style import COLORS, STATE_LABELS, new_figure
+from agv.faults import changed
+from agv.measurements import Measurements
+from agv.plotting.style import COLORS, SENSOR_LABELS, STATE_LABELS, new_figure
 
-__all__ = ["gate_lockout_figure", "outage_figure", "recovery_figure", "rmse_ratio_figure"]
+__all__ = [
+    "gate_lockout_figure",
+    "outage_figure",
+    "recovery_figure",
+    "rmse_ratio_figure",
+    "spoiled_samples_figure",
+]
 
 #: Short names of the states, for titles and legends.
 _STATE_SYMBOLS = (r"$x$", r"$y$", r"$\theta$", r"$\psi$", r"$\dot\psi$", r"$\dot\varphi$")
@@ -43,10 +53,56 @@ def _rms(error: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean(error**2, axis=0))
 
 
+def spoiled_samples_figure(
+    before: Measurements,
+    after: Measurements,
+    *,
+    sensors: Sequence[str] = ("x", "d_a"),
+    height: float = 3.0,
+) -> Figure:
+    """One run's samples of some sensors after a fault, the spoiled ones marked.
+
+    Parameters
+    ----------
+    before, after : Measurements
+        A single run's samples, clean and spoiled (same records).
+    sensors : sequence of str
+        One panel per sensor.
+    height : float
+        Figure height, inches.
+
+    Returns
+    -------
+    Figure
+        Per sensor: the samples the fault left alone (dots), those it moved (crosses, at
+        their new values) and those it made missing (ticks along the time axis).
+    """
+    if before.runs is not None:
+        raise ValueError("before must be the measurements of a single run")
+    moved = changed(before, after)
+    figure, axes = new_figure(1, len(sensors), height=height, sharex=True)
+    for ax, sensor in zip(axes[0], sensors, strict=True):
+        column = after.sensors == sensor
+        t, value, hit = after.times[column], after.values[column], moved[column]
+        missing = hit & np.isnan(value)
+        ax.plot(t[~hit], value[~hit], ".", ms=2, color=COLORS["measurement"], label="samples")
+        ax.plot(
+            t[hit & ~missing], value[hit & ~missing], "x", ms=4, color=COLORS["report"],
+            label=f"moved: {int(np.sum(hit & ~missing))}",
+        )  # fmt: skip
+        ax.plot(
+            t[missing], np.zeros(int(missing.sum())), "|", ms=8, color="0.3",
+            transform=ax.get_xaxis_transform(), label=f"missing: {int(missing.sum())}",
+        )  # fmt: skip
+        ax.set_ylabel(SENSOR_LABELS[sensor])
+        ax.set_xlabel("time [s]")
+        ax.legend(loc="best", fontsize=7)
+    return figure
+
+
 def rmse_ratio_figure(
     t: ArrayLike,
-    reference: ArrayLike,
-    spoiled: Mapping[str, ArrayLike],
+    pairs: Mapping[str, tuple[ArrayLike, ArrayLike]],
     *,
     states: Sequence[int] = (0, 1, 2),
     target: float | None = None,
@@ -58,10 +114,9 @@ def rmse_ratio_figure(
     ----------
     t : array_like, shape (K,)
         Time, s.
-    reference : array_like, shape (runs, K, 6)
-        Errors (estimate minus truth) of the estimator on the clean data.
-    spoiled : mapping of label to array_like, shape (runs, K, 6)
-        Errors on spoiled data of the same runs, one entry per estimator or setting.
+    pairs : mapping of label to (spoiled, clean)
+        For each estimator (or setting), its errors (estimate minus truth), shape
+        (runs, K, 6), on the spoiled data and on the clean data of the same runs.
     states : sequence of int
         The states drawn, one panel each.
     target : float, optional
@@ -75,10 +130,11 @@ def rmse_ratio_figure(
         One axes per state, logarithmic ratio, a dashed line at 1.
     """
     t = np.asarray(t, dtype=float)
-    clean = _rms(_runs_states(reference, "reference"))
     figure, axes = new_figure(1, len(states), height=height, sharey=True)
-    for number, (label, error) in enumerate(spoiled.items()):
-        ratio = _rms(_runs_states(error, f"spoiled[{label!r}]")) / clean
+    for number, (label, (spoiled, clean)) in enumerate(pairs.items()):
+        ratio = _rms(_runs_states(spoiled, f"pairs[{label!r}] spoiled")) / _rms(
+            _runs_states(clean, f"pairs[{label!r}] clean")
+        )
         for ax, state in zip(axes[0], states, strict=True):
             ax.plot(t, ratio[:, state], color=f"C{number}", lw=1.1, label=label)
     for ax, state in zip(axes[0], states, strict=True):
@@ -221,7 +277,7 @@ def recovery_figure(
     median_ax, within_ax = axes[0]
     for number, (label, error) in enumerate(errors.items()):
         size = np.abs(_runs_states(error, f"errors[{label!r}]")[..., state])
-        color = COLORS.get(label.lower(), f"C{number}")
+        color = f"C{number}"
         median_ax.plot(t, np.median(size, axis=0), color=color, lw=1.1, label=label)
         within_ax.plot(t, np.mean(size <= tolerance, axis=0), color=color, lw=1.1, label=label)
     median_ax.axhline(tolerance, color="0.2", lw=0.9, ls=":", label="tolerance")
