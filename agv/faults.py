@@ -11,37 +11,18 @@ with the same times and sensors and changes nothing but the samples it says it c
 The random ones draw from a :class:`numpy.random.Generator` that the caller passes, so the
 same generator state spoils the same samples. In a batch each run is spoiled on its own
 (different samples), with the same fraction. Which samples a fault changed is
-:func:`changed`; :func:`failures` counts, run by run, the estimates of a filter that are
-not numbers and the covariances that are not positive definite; :func:`rejected_samples`
-says which samples a filter's gate refused, record by record.
-
-:func:`filter_spoiled` runs estimators on spoiled measurements of a simulated batch (the
-truth stays the batch's), in worker processes, and keeps what a Monte Carlo evaluation
-needs: :func:`agv.evaluation.monte_carlo` simulates its own measurements, so it cannot
-take spoiled ones.
+:func:`changed`. What the spoiled data do to the filters is :mod:`agv.robustness`.
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import time
-from collections.abc import Collection, Mapping
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
-from functools import partial
-from typing import TYPE_CHECKING
+from collections.abc import Collection
 
 import numpy as np
 from numpy.typing import NDArray
 
-from agv import evaluation
 from agv._checks import real
-from agv.filters.result import FilterResult, SmootherResult
-from agv.filters.timeline import build_timeline
 from agv.measurements import Measurements
-
-if TYPE_CHECKING:
-    from agv.simulation import Batch
 
 #: Spurious offsets of :func:`outliers` by default: between 1 and 5 m, either sign.
 OFFSET = (1.0, 5.0)
@@ -204,210 +185,6 @@ def changed(before: Measurements, after: Measurements) -> NDArray[np.bool_]:
         raise ValueError("before and after must have the same times, sensors and runs")
     a, b = before.values, after.values
     return ~((a == b) | (np.isnan(a) & np.isnan(b)))
-
-
-@dataclass(frozen=True)
-class Failures:
-    """What broke in a filter's (or smoother's) run, counted over its grid times.
-
-    Attributes
-    ----------
-    nan : numpy.ndarray of int, shape (...)
-        Grid times whose estimate or covariance holds a NaN or an infinity, per run.
-    not_positive_definite : numpy.ndarray of int, shape (...)
-        Grid times whose covariance is finite but not symmetric positive definite (its
-        smallest eigenvalue is not positive), per run.
-    """
-
-    nan: NDArray[np.int64]
-    not_positive_definite: NDArray[np.int64]
-
-    @property
-    def total(self) -> int:
-        """Both counts, summed over every run."""
-        return int(self.nan.sum() + self.not_positive_definite.sum())
-
-
-def failures(result: FilterResult | SmootherResult) -> Failures:
-    """Count the NaN estimates and the covariances that are not positive definite.
-
-    Parameters
-    ----------
-    result : FilterResult or SmootherResult
-        One run or a batch; its grid moments ``x`` and ``P`` are checked.
-
-    Returns
-    -------
-    Failures
-        Counts per run (a single run's are 0-d arrays).
-    """
-    if not isinstance(result, FilterResult | SmootherResult):
-        raise TypeError(f"result must be a filter's or smoother's, got {type(result).__name__}")
-    x, P = np.asarray(result.x), np.asarray(result.P)
-    finite = np.isfinite(x).all(axis=-1) & np.isfinite(P).all(axis=(-2, -1))
-    symmetric = np.all(P == np.swapaxes(P, -1, -2), axis=(-2, -1))
-    smallest = np.linalg.eigvalsh(np.where(finite[..., None, None], P, 1.0))[..., 0]
-    bad = finite & ~(symmetric & (smallest > 0))
-    return Failures(nan=np.sum(~finite, axis=-1), not_positive_definite=np.sum(bad, axis=-1))
-
-
-def rejected_samples(result: FilterResult, measurements: Measurements) -> NDArray[np.bool_]:
-    """Which samples of the stream a filter's gate rejected, record by record.
-
-    Parameters
-    ----------
-    result : FilterResult
-        A filter's result on ``measurements`` (any ``store``).
-    measurements : Measurements
-        The stream it filtered.
-
-    Returns
-    -------
-    numpy.ndarray of bool, the shape of ``measurements.values``
-    """
-    if not isinstance(result, FilterResult):
-        raise TypeError(f"result must be a FilterResult, got {type(result).__name__}")
-    _check_stream(measurements)
-    timeline = build_timeline(result.scenario, measurements, result.settings["timing"])
-    if len(timeline.events) != result.events.time.size:
-        raise ValueError("result must be the filter's result on these measurements")
-    events = np.asarray(result.events.rejected)
-    rejected = np.zeros((*events.shape[:-2], len(measurements)), dtype=bool)
-    for j, event in enumerate(timeline.events):
-        rejected[..., event.records] = events[..., j, : event.records.size]
-    return rejected
-
-
-@dataclass(frozen=True, eq=False)
-class Outcome:
-    """One estimator's run over a batch of (spoiled) measurements.
-
-    Attributes
-    ----------
-    errors : numpy.ndarray, shape (N, K + 1, 6)
-        Estimate minus truth on the grid, angles wrapped.
-    variances : numpy.ndarray, shape (N, K + 1, 6)
-        The diagonals of the estimator's covariances.
-    nees : numpy.ndarray, shape (N, K + 1)
-    rejected : numpy.ndarray of bool, shape (N, n)
-        The samples its gate rejected (:func:`rejected_samples`).
-    failures : Failures
-        NaN estimates and covariances that are not positive definite, per run.
-    seconds : float
-        Wall-clock time of the filter over the whole batch, s.
-    """
-
-    errors: NDArray[np.float64]
-    variances: NDArray[np.float64]
-    nees: NDArray[np.float64]
-    rejected: NDArray[np.bool_]
-    failures: Failures
-    seconds: float
-
-
-def filter_spoiled(
-    batch: Batch,
-    measurements: Measurements,
-    configurations: Mapping[str, evaluation.Configuration],
-    *,
-    x0: NDArray[np.float64] | None = None,
-    workers: int = 1,
-) -> dict[str, Outcome]:
-    """Run estimators on measurements of a batch's runs and compare them with its truth.
-
-    Parameters
-    ----------
-    batch : Batch
-        The simulated runs: their truths, and their initial estimates by default.
-    measurements : Measurements
-        A batch of as many runs as ``batch``, on its sample times: its measurements,
-        spoiled (:func:`outliers`, :func:`dropouts`, :func:`outage`) or not.
-    configurations : mapping of str to agv.evaluation.Configuration
-        The filters, by name (filters only: ``smooth`` must be False).
-    x0 : numpy.ndarray, shape (N, 6), optional
-        Initial means (a wrong start); ``batch.x0_estimate`` by default.
-    workers : int
-        Processes (forked) over which the runs are split; 1 works in this process.
-
-    Returns
-    -------
-    dict of str to Outcome
-        In the order of ``configurations``.
-    """
-    from agv.simulation import Batch
-
-    if not isinstance(batch, Batch):
-        raise TypeError(f"batch must be a simulated Batch, got {type(batch).__name__}")
-    _check_stream(measurements)
-    if measurements.runs != batch.runs or not np.array_equal(
-        measurements.times, batch.measurements.times
-    ):
-        raise ValueError("measurements must be a batch of the same runs and sample times as batch")
-    if not isinstance(configurations, Mapping) or not configurations:
-        raise ValueError("configurations must be a non-empty mapping of names to Configuration")
-    for name, configuration in configurations.items():
-        if not isinstance(configuration, evaluation.Configuration) or configuration.smooth:
-            raise ValueError(f"configurations[{name!r}] must be a filter's Configuration")
-    x0 = batch.x0_estimate if x0 is None else np.asarray(x0, dtype=float)
-    if x0.shape != batch.x0_estimate.shape:
-        raise ValueError(f"x0 must have shape {batch.x0_estimate.shape}, got {x0.shape}")
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
-    pieces = np.array_split(np.arange(batch.runs), min(int(workers), batch.runs))
-    work = [
-        (
-            Measurements(measurements.times, measurements.sensors, measurements.values[runs]),
-            x0[runs],
-            batch.x[runs],
-        )
-        for runs in pieces
-    ]
-    run = partial(_filter_piece, batch.scenario, dict(configurations))
-    if len(work) == 1:
-        outcomes = [run(work[0])]
-    else:
-        context = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(len(work), mp_context=context) as pool:
-            outcomes = list(pool.map(run, work))
-    return {
-        name: Outcome(
-            errors=np.concatenate([o[name].errors for o in outcomes]),
-            variances=np.concatenate([o[name].variances for o in outcomes]),
-            nees=np.concatenate([o[name].nees for o in outcomes]),
-            rejected=np.concatenate([o[name].rejected for o in outcomes]),
-            failures=Failures(
-                nan=np.concatenate([o[name].failures.nan for o in outcomes]),
-                not_positive_definite=np.concatenate(
-                    [o[name].failures.not_positive_definite for o in outcomes]
-                ),
-            ),
-            seconds=max(o[name].seconds for o in outcomes),
-        )
-        for name in configurations
-    }
-
-
-def _filter_piece(scenario, configurations, piece) -> dict[str, Outcome]:
-    """Every configuration on one piece of the runs: (measurements, x0, truth)."""
-    measurements, x0, truth = piece
-    outcomes = {}
-    for name, configuration in configurations.items():
-        clock = time.perf_counter()
-        result = configuration.estimator()(
-            measurements, scenario, x0, store="grid", **configuration.settings
-        )
-        seconds = time.perf_counter() - clock
-        error, nees = evaluation.estimation_errors(result, truth)
-        outcomes[name] = Outcome(
-            errors=error,
-            variances=np.diagonal(result.P, axis1=-2, axis2=-1).copy(),
-            nees=nees,
-            rejected=rejected_samples(result, measurements),
-            failures=failures(result),
-            seconds=seconds,
-        )
-        del result
-    return outcomes
 
 
 # Checks and helpers --------------------------------------------------------------------
