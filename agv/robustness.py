@@ -148,13 +148,13 @@ def filter_spoiled(
     batch : Batch
         The simulated runs: their truths, and their initial estimates by default.
     measurements : Measurements
-        A batch of as many runs as ``batch``, on its sample times: its measurements,
-        spoiled (:func:`agv.faults.outliers`, :func:`~agv.faults.dropouts`,
-        :func:`~agv.faults.outage`) or not.
+        A batch of the first runs of ``batch`` (all of them, or fewer), on its sample
+        times: their measurements, spoiled (:func:`agv.faults.outliers`,
+        :func:`~agv.faults.dropouts`, :func:`~agv.faults.outage`) or not.
     configurations : mapping of str to agv.evaluation.Configuration
         The filters, by name (filters only: ``smooth`` must be False).
-    x0 : numpy.ndarray, shape (N, 6), optional
-        Initial means (a wrong start); ``batch.x0_estimate`` by default.
+    x0 : numpy.ndarray, shape (runs, 6), optional
+        Initial means of those runs (a wrong start); ``batch.x0_estimate`` by default.
     workers : int
         Processes (forked) over which the runs are split; 1 works in this process.
 
@@ -168,7 +168,9 @@ def filter_spoiled(
     _check_configurations(configurations)
     _check_workers(workers)
     return {
-        name: _filter_runs(batch.scenario, measurements, x0, batch.x, configuration, workers)
+        name: _filter_runs(
+            batch.scenario, measurements, x0, batch.x[: len(x0)], configuration, workers
+        )
         for name, configuration in configurations.items()
     }
 
@@ -191,8 +193,9 @@ def filter_cases(
     batch : Batch
         The simulated runs: their truths, and their initial estimates by default.
     cases : mapping of str to (Measurements, numpy.ndarray or None, collection of str)
-        For each case, by name: its measurements (as for :func:`filter_spoiled`), its
-        initial means (None: ``batch.x0_estimate``) and the names of the estimators run on it.
+        For each case, by name: its measurements (as for :func:`filter_spoiled`: of the
+        batch's first runs, all or fewer), its initial means (None: ``batch.x0_estimate``)
+        and the names of the estimators run on it.
     configurations : mapping of str to agv.evaluation.Configuration
         The estimators, by name.
     workers : int
@@ -229,12 +232,11 @@ def filter_cases(
         values = np.concatenate([checked[case][0].values for case in mine])
         stacked = Measurements(batch.measurements.times, batch.measurements.sensors, values)
         x0 = np.concatenate([checked[case][1] for case in mine])
-        truth = np.concatenate([batch.x] * len(mine))
+        truth = np.concatenate([batch.x[: len(checked[case][1])] for case in mine])
         whole = _filter_runs(batch.scenario, stacked, x0, truth, configuration, workers)
-        for number, case in enumerate(mine):
-            outcomes[case][name] = _select(
-                whole, slice(number * batch.runs, (number + 1) * batch.runs)
-            )
+        ends = np.cumsum([len(checked[case][1]) for case in mine])
+        for case, start, end in zip(mine, np.concatenate([[0], ends[:-1]]), ends, strict=True):
+            outcomes[case][name] = _select(whole, slice(start, end))
     return {case: {name: outcomes[case][name] for name in checked[case][2]} for case in cases}
 
 
@@ -315,13 +317,18 @@ def _check_batch(batch: object) -> None:
 def _checked_case(batch, measurements, x0) -> NDArray[np.float64]:
     """The initial means of a case, checked with its measurements against the batch."""
     _check_stream(measurements)
-    if measurements.runs != batch.runs or not np.array_equal(
-        measurements.times, batch.measurements.times
+    runs = measurements.runs
+    if (
+        runs is None
+        or runs > batch.runs
+        or not np.array_equal(measurements.times, batch.measurements.times)
     ):
-        raise ValueError("measurements must be a batch of the same runs and sample times as batch")
-    x0 = batch.x0_estimate if x0 is None else np.asarray(x0, dtype=float)
-    if x0.shape != batch.x0_estimate.shape:
-        raise ValueError(f"x0 must have shape {batch.x0_estimate.shape}, got {x0.shape}")
+        raise ValueError(
+            "measurements must be a batch of the first runs of batch, on its sample times"
+        )
+    x0 = batch.x0_estimate[:runs] if x0 is None else np.asarray(x0, dtype=float)
+    if x0.shape != (runs, 6):
+        raise ValueError(f"x0 must have shape {(runs, 6)}, got {x0.shape}")
     return x0
 
 

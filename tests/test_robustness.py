@@ -7,6 +7,7 @@ import agv
 from agv import faults, robustness
 from agv.evaluation import Configuration
 from agv.filters.result import SmootherResult
+from agv.measurements import Measurements
 
 
 def test_failures_count_nan_estimates_and_covariances_that_are_not_positive_definite():
@@ -86,16 +87,21 @@ def test_filter_cases_equals_one_filter_spoiled_per_case(batch):
     cases = {
         "clean": (batch.measurements, None, ["plain", "gated"]),
         "outage": (spoiled, wrong, ["gated"]),
+        "first two": (
+            Measurements(spoiled.times, spoiled.sensors, spoiled.values[:2]),
+            None,
+            ["plain"],
+        ),
     }
     together = robustness.filter_cases(batch, cases, configurations, workers=2)
-    assert list(together) == ["clean", "outage"]
+    assert list(together) == ["clean", "outage", "first two"]
     assert list(together["clean"]) == ["plain", "gated"] and list(together["outage"]) == ["gated"]
     for case, (measurements, x0, names) in cases.items():
         chosen = {name: configurations[name] for name in names}
         alone = robustness.filter_spoiled(batch, measurements, chosen, x0=x0)
         for name in names:
             mine, its = together[case][name], alone[name]
-            assert mine.errors.shape == batch.x.shape
+            assert mine.errors.shape == (measurements.values.shape[0], *batch.x.shape[1:])
             np.testing.assert_allclose(mine.errors, its.errors, rtol=0, atol=1e-12)
             np.testing.assert_allclose(mine.variances, its.variances, rtol=0, atol=1e-15)
             np.testing.assert_array_equal(mine.rejected, its.rejected)
