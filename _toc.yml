@@ -20,6 +20,7 @@ parts:
     numbered: true
     chapters:
       - file: notebooks/08-monte-carlo
+      - file: notebooks/10-bad-data
   - caption: Appendices
     chapters:
       - file: book/checks

@@ -7,7 +7,8 @@ chapter can combine them freely. The functions live in one module per part of th
 for the estimators' errors and paths, :mod:`agv.plotting.filtering` for how the filters
 work: their timelines, innovations and settings, :mod:`agv.plotting.comparison` for the
 unscented transform and the comparison of the estimators, :mod:`agv.plotting.consistency`
-for the Monte Carlo evaluation of their consistency) and are all reachable from here.
+for the Monte Carlo evaluation of their consistency, :mod:`agv.plotting.robustness` for
+the filters on bad data) and are all reachable from here.
 """
 
 from agv.plotting.comparison import *  # noqa: F403
@@ -18,6 +19,8 @@ from agv.plotting.estimation import *  # noqa: F403
 from agv.plotting.estimation import __all__ as _estimation_names
 from agv.plotting.filtering import *  # noqa: F403
 from agv.plotting.filtering import __all__ as _filtering_names
+from agv.plotting.robustness import *  # noqa: F403
+from agv.plotting.robustness import __all__ as _robustness_names
 from agv.plotting.style import *  # noqa: F403
 from agv.plotting.style import __all__ as _style_names
 from agv.plotting.vehicle import *  # noqa: F403
@@ -30,4 +33,5 @@ __all__ = [
     *_filtering_names,
     *_comparison_names,
     *_consistency_names,
+    *_robustness_names,
 ]
