@@ -31,7 +31,8 @@ a filter achieves. Draw the runs' initial states from ``N(x0, P0)``
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from typing import Literal, Protocol
 
 import numpy as np
@@ -41,7 +42,7 @@ from agv.filters.gaussian import symmetrize
 from agv.filters.system import AgvSystem, Method, System
 from agv.filters.timeline import build_timeline
 from agv.measurements import Measurements
-from agv.scenario import Scenario
+from agv.scenario import Scenario, Sensor
 
 
 class Truths(Protocol):
@@ -87,6 +88,7 @@ def posterior_crb(
     P0: NDArray[np.float64] | None = None,
     method: Method = "rk4",
     average: Literal["information", "covariance"] = "information",
+    sensors: Sequence[Sensor] | None = None,
     system: System | None = None,
 ) -> Bound:
     """The posterior Cramer-Rao bound of ``truths`` (a run or a batch), covariance form.
@@ -105,6 +107,10 @@ def posterior_crb(
         How the runs are averaged: the inverse of their mean information (the bound's
         own structure, and the smaller of the two), or their mean covariance (tighter
         where the runs' geometries differ, but not a bound by any theorem).
+    sensors : sequence of Sensor, optional
+        The sensors to assume, with the names and periods of the scenario's but their own
+        variances: the bound of the same truths with better (or worse) sensors. The
+        scenario's by default.
     system : System, optional
         Another model (a :class:`agv.filters.system.LinearSystem` for checks).
 
@@ -115,6 +121,8 @@ def posterior_crb(
     if average not in ("information", "covariance"):
         raise ValueError(f"average must be 'information' or 'covariance', got {average!r}")
     scenario = truths.scenario
+    if sensors is not None:
+        scenario = _with_sensors(scenario, sensors)
     system = AgvSystem(scenario.params, method) if system is None else system
     n = system.state_size
     truth = np.asarray(truths.x, dtype=float).reshape(-1, *np.shape(truths.x)[-2:])
@@ -131,20 +139,21 @@ def posterior_crb(
     cov[:, n:, n:] = scenario.input_noise_cov
     state = truth[:, 0]
     grid_cov = np.empty((runs, grid.size, n, n))
+    # The augmented transition [[F, D], [0, I]]; its noise block is zeroed at grid times,
+    # where the step's noise is dropped (and a fresh one enters below).
+    A = np.zeros((runs, na, na))
     step = 0
     for j, event in enumerate(timeline.events):
         if j:
-            A = np.zeros((runs, na, na))
-            F = np.broadcast_to(np.eye(n), (runs, n, n))
-            D = np.zeros((runs, n, system.noise_size))
-            for duration, nominal in event.pieces:
+            (duration, nominal), *rest = event.pieces
+            state, F, D = system.flow_jacobians(state, nominal + noise[:, step], duration)
+            for duration, nominal in rest:
                 state, F_piece, D_piece = system.flow_jacobians(
                     state, nominal + noise[:, step], duration
                 )
                 F, D = F_piece @ F, F_piece @ D + D_piece
             A[:, :n, :n], A[:, :n, n:] = F, D
-            if not event.fresh_noise:
-                A[:, n:, n:] = np.eye(system.noise_size)
+            A[:, n:, n:] = 0.0 if event.fresh_noise else np.eye(system.noise_size)
             cov = A @ cov @ np.swapaxes(A, 1, 2)
         if event.fresh_noise:
             step = int(np.searchsorted(grid, event.time))
@@ -166,17 +175,27 @@ def posterior_crb(
 def _information_update(
     system: System, cov: NDArray, state: NDArray, event, present: NDArray
 ) -> NDArray:
-    """``P <- (P^-1 + H^T R^-1 H)^-1`` in Joseph form (``P`` may be singular)."""
+    """``P <- (P^-1 + H^T R^-1 H)^-1`` as ``P - C S^-1 C^T`` (``P`` may be singular)."""
     n = system.state_size
     rows = system.measurement_jacobian(state, event.sensors) * present[:, :, None]
-    H = np.zeros((cov.shape[0], len(event.sensors), cov.shape[1]))
-    H[:, :, :n] = rows
-    noise = np.diag(event.variances)
-    cross = cov @ np.swapaxes(H, 1, 2)
-    innovation_cov = H @ cross + noise
-    gain = np.swapaxes(np.linalg.solve(innovation_cov, np.swapaxes(cross, 1, 2)), 1, 2)
-    keep = np.eye(cov.shape[1]) - gain @ H
-    updated = keep @ cov @ np.swapaxes(keep, 1, 2) + (gain * event.variances) @ np.swapaxes(
-        gain, 1, 2
-    )
-    return symmetrize(updated)
+    # C = P H^T and S = H P H^T + R, with H zero in the noise's columns.
+    cross = cov[:, :, :n] @ np.swapaxes(rows, 1, 2)
+    innovation_cov = rows @ cross[:, :n] + np.diag(event.variances)
+    gain_t = np.linalg.solve(innovation_cov, np.swapaxes(cross, 1, 2))
+    return symmetrize(cov - cross @ gain_t)
+
+
+def _with_sensors(scenario: Scenario, sensors: Sequence[Sensor]) -> Scenario:
+    """``scenario`` with other sensors of the same names and periods."""
+    sensors = tuple(sensors)
+    if not all(isinstance(sensor, Sensor) for sensor in sensors):
+        raise TypeError("sensors must be a sequence of Sensor")
+    periods = {sensor.name: sensor.period for sensor in scenario.sensors}
+    if {sensor.name: sensor.period for sensor in sensors} != periods or len(sensors) != len(
+        periods
+    ):
+        raise ValueError(
+            f"sensors must have the names and periods of the scenario's, {periods}: the "
+            "samples' times are the truths'"
+        )
+    return replace(scenario, sensors=sensors)

@@ -55,3 +55,38 @@ def test_the_bound_lies_below_every_filters_mean_squared_error_on_prior_truths()
         np.diagonal(covariance.cov, axis1=-2, axis2=-1)
         >= np.diagonal(bound.cov, axis1=-2, axis2=-1) * (1 - 1e-9)
     )
+
+
+def test_other_sensors_give_the_kalman_filter_of_those_sensors_on_the_same_samples():
+    """``sensors=`` keeps the truths and their sample times and changes the variances."""
+    import dataclasses
+
+    import pytest
+
+    from agv.scenario import Sensor
+
+    system, scenario, measurements, x0 = linear_case()
+    steps = scenario.n_steps
+    truths = SimpleNamespace(
+        scenario=scenario,
+        x=np.zeros((1, steps + 1, 6)),
+        input_noise=np.zeros((1, steps, 2)),
+        measurements=measurements,
+    )
+    better = tuple(
+        dataclasses.replace(sensor, variance=sensor.variance / 4) if sensor.name == "x" else sensor
+        for sensor in scenario.sensors
+    )
+    bound = posterior_crb(truths, sensors=better, system=system)
+    other = dataclasses.replace(scenario, sensors=better)
+    kalman = filters.ekf(measurements, other, x0, system=system, **filters.PLAIN)
+    np.testing.assert_allclose(bound.runs_cov[0], kalman.P, rtol=1e-9, atol=1e-12)
+    # A better sensor can only lower the bound.
+    same = posterior_crb(truths, system=system)
+    gap = np.linalg.eigvalsh(same.cov - bound.cov)
+    assert np.all(gap >= -1e-12) and gap.max() > 0
+    slower = tuple(Sensor(s.name, 2 * s.period, s.variance) for s in scenario.sensors)
+    with pytest.raises(ValueError, match="periods"):
+        posterior_crb(truths, sensors=slower, system=system)
+    with pytest.raises(ValueError, match="periods"):
+        posterior_crb(truths, sensors=scenario.sensors[:3], system=system)

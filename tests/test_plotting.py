@@ -78,10 +78,14 @@ def test_figure_png_is_a_small_palette_image_at_the_books_resolution():
 
 def test_the_figure_modules_export_distinct_names():
     """agv.plotting re-exports every module's names: none may hide another's."""
+    import importlib
     import itertools
+    import pkgutil
 
-    from agv.plotting import comparison, estimation, filtering, style, vehicle
-
-    modules = (comparison, estimation, filtering, style, vehicle)
+    names = [info.name for info in pkgutil.iter_modules(plotting.__path__)]
+    modules = [importlib.import_module(f"agv.plotting.{name}") for name in names]
+    assert {"bound", "comparison", "estimation", "filtering", "style", "vehicle"} <= set(names)
     for first, second in itertools.combinations(modules, 2):
         assert not set(first.__all__) & set(second.__all__), (first, second)
+    # Every module's names are reachable from the package.
+    assert set(plotting.__all__) == {name for module in modules for name in module.__all__}

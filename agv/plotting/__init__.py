@@ -6,9 +6,12 @@ chapter can combine them freely. The functions live in one module per part of th
 (:mod:`agv.plotting.vehicle` for the model chapters, :mod:`agv.plotting.estimation`
 for the estimators' errors and paths, :mod:`agv.plotting.filtering` for how the filters
 work: their timelines, innovations and settings, :mod:`agv.plotting.comparison` for the
-unscented transform and the comparison of the estimators) and are all reachable from here.
+unscented transform and the comparison of the estimators, :mod:`agv.plotting.bound` for
+the posterior Cramer-Rao bound and observability) and are all reachable from here.
 """
 
+from agv.plotting.bound import *  # noqa: F403
+from agv.plotting.bound import __all__ as _bound_names
 from agv.plotting.comparison import *  # noqa: F403
 from agv.plotting.comparison import __all__ as _comparison_names
 from agv.plotting.estimation import *  # noqa: F403
@@ -26,4 +29,5 @@ __all__ = [
     *_estimation_names,
     *_filtering_names,
     *_comparison_names,
+    *_bound_names,
 ]
