@@ -81,6 +81,11 @@ class Bound:
         """Square roots of the bound's diagonal, the smallest achievable RMSE per state."""
         return np.sqrt(np.diagonal(self.cov, axis1=-2, axis2=-1))
 
+    def with_average(self, average: Literal["information", "covariance"]) -> Bound:
+        """The same runs averaged the other way (no recursion is run again)."""
+        cov = _average(self.runs_cov, average)
+        return Bound(t=self.t, cov=cov, runs_cov=self.runs_cov, average=average)
+
 
 def posterior_crb(
     truths: Truths,
@@ -118,8 +123,7 @@ def posterior_crb(
     -------
     Bound
     """
-    if average not in ("information", "covariance"):
-        raise ValueError(f"average must be 'information' or 'covariance', got {average!r}")
+    _check_average(average)
     scenario = truths.scenario
     if sensors is not None:
         scenario = _with_sensors(scenario, sensors)
@@ -165,11 +169,20 @@ def posterior_crb(
             cov = _information_update(system, cov, state, event, ~missing[:, event.records])
         if event.fresh_noise:
             grid_cov[:, step] = cov[:, :n, :n]
+    return Bound(t=grid, cov=_average(grid_cov, average), runs_cov=grid_cov, average=average)
+
+
+def _check_average(average: str) -> None:
+    if average not in ("information", "covariance"):
+        raise ValueError(f"average must be 'information' or 'covariance', got {average!r}")
+
+
+def _average(runs_cov: NDArray, average: str) -> NDArray:
+    """The runs' covariances averaged as information (inverted back) or as they are."""
+    _check_average(average)
     if average == "information":
-        cov = np.linalg.inv(np.linalg.inv(grid_cov).mean(axis=0))
-    else:
-        cov = grid_cov.mean(axis=0)
-    return Bound(t=grid, cov=symmetrize(cov), runs_cov=grid_cov, average=average)
+        return symmetrize(np.linalg.inv(np.linalg.inv(runs_cov).mean(axis=0)))
+    return symmetrize(runs_cov.mean(axis=0))
 
 
 def _information_update(

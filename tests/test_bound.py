@@ -51,6 +51,8 @@ def test_the_bound_lies_below_every_filters_mean_squared_error_on_prior_truths()
         mse = evaluation.rmse(evaluation.errors(result.x, truths.x), axis=0) ** 2
         assert np.all(mse >= floor), estimator.__name__
     covariance = posterior_crb(truths, average="covariance")
+    np.testing.assert_allclose(bound.with_average("covariance").cov, covariance.cov, rtol=1e-12)
+    np.testing.assert_allclose(covariance.with_average("information").cov, bound.cov, rtol=1e-12)
     assert np.all(
         np.diagonal(covariance.cov, axis1=-2, axis2=-1)
         >= np.diagonal(bound.cov, axis1=-2, axis2=-1) * (1 - 1e-9)

@@ -121,3 +121,13 @@ def test_sign_scatter_figure_draws_one_panel_per_estimator_and_time():
     with pytest.raises(ValueError, match="truth"):
         plotting.sign_scatter_figure(t, truth[:, :2], estimates, times=(1.0,))
     plt.close(figure)
+
+
+def test_estimators_without_a_book_colour_get_colours_no_other_estimator_has():
+    ratios = np.ones((7, 6))
+    labels = ["EKF", "UKF", "report EKF", "report UKF", "GS9-EKF"]
+    figure = plotting.efficiency_figure(T, dict.fromkeys(labels, ratios), states=(0,))
+    colors = [_lines(figure.axes[0], label)[0].get_color() for label in labels]
+    assert colors[:2] == [plotting.COLORS["ekf"], plotting.COLORS["ukf"]]
+    assert len(set(colors)) == len(colors)
+    plt.close(figure)

@@ -37,9 +37,12 @@ _BOUND_STYLES = ("--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
 _BOUND_COLORS = ("C4", "C5", "C6", "C8", "C9")
 
 
-def _color(label: str, number: int) -> str:
-    """The book's colour of an estimator's label, else the cycle's next one."""
-    return COLORS.get(label.lower(), f"C{number}")
+def _palette(labels: Sequence[str]) -> dict[str, str]:
+    """A colour per label: the book's for the estimators it names (``COLORS``), and for
+    the others the first colours of the cycle that no named one of ``labels`` uses."""
+    named = {label: COLORS[label.lower()] for label in labels if label.lower() in COLORS}
+    free = iter(color for color in (f"C{i}" for i in range(10)) if color not in named.values())
+    return {label: named.get(label) or next(free, "0.3") for label in labels}
 
 
 def _series(value: ArrayLike, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
@@ -104,10 +107,11 @@ def bound_figure(
         for ax, state in zip(axes, states, strict=True):
             ax.fill_between(t, values[:, state, 0], values[:, state, 1], color="0.85",
                             lw=0, label=label)  # fmt: skip
-    for number, (label, values) in enumerate(rmse.items()):
+    colors = _palette(list(rmse))
+    for label, values in rmse.items():
         values = _series(values, f"rmse[{label!r}]", shape)
         for ax, state in zip(axes, states, strict=True):
-            ax.plot(t, values[:, state], color=_color(label, number), lw=1.0, label=label)
+            ax.plot(t, values[:, state], color=colors[label], lw=1.0, label=label)
     for number, (label, values) in enumerate(bounds.items()):
         values = _series(values, f"bounds[{label!r}]", shape)
         color = COLORS["bound"] if number == 0 else _BOUND_COLORS[(number - 1) % 5]
@@ -150,10 +154,11 @@ def efficiency_figure(
     """
     t = np.asarray(t, dtype=float)
     figure, axes = _state_axes(states, height)
-    for number, (label, values) in enumerate(ratios.items()):
+    colors = _palette(list(ratios))
+    for label, values in ratios.items():
         values = _series(values, f"ratios[{label!r}]", (t.size, 6))
         for ax, state in zip(axes, states, strict=True):
-            ax.plot(t, values[:, state], color=_color(label, number), lw=1.0, label=label)
+            ax.plot(t, values[:, state], color=colors[label], lw=1.0, label=label)
     for ax, state in zip(axes, states, strict=True):
         ax.axhline(1.0, color=COLORS["bound"], lw=1.2, label="the bound")
         if target is not None:
@@ -196,6 +201,7 @@ def observability_figure(
     """
     t = np.asarray(t, dtype=float)
     lower, upper = np.asarray(band, dtype=float)
+    colors = _palette(list(normalised))
     figure, axes = new_figure(2, 2, height=height, sharex=True)
     for column, (values, name) in enumerate(((smallest, "smallest"), (condition, "condition"))):
         ax = axes[column, 0]
@@ -210,9 +216,9 @@ def observability_figure(
     for row, (state, symbol) in enumerate(((1, "y"), (2, r"\theta"))):
         ax = axes[row, 1]
         ax.axhspan(lower, upper, color="0.85", lw=0, label="95 % band, consistent")
-        for number, (label, series) in enumerate(normalised.items()):
+        for label, series in normalised.items():
             series = _series(series, f"normalised[{label!r}]", (t.size, 6))
-            ax.plot(t, series[:, state], color=_color(label, number), lw=1.0, label=label)
+            ax.plot(t, series[:, state], color=colors[label], lw=1.0, label=label)
         ax.set_ylabel(rf"mean $e_{{{symbol}}}^2 / P_{{{symbol}{symbol}}}$ [-]")
         ax.set_yscale("log")
     axes[0, 1].legend(loc="upper right", fontsize=7)
@@ -254,7 +260,8 @@ def sign_scatter_figure(
     indices = [int(np.argmin(np.abs(t - time))) for time in times]
     rows = len(estimates)
     figure, axes = new_figure(rows, len(indices), height=height or 2.2 * rows + 0.4)
-    for row, (number, (label, estimate)) in zip(axes, enumerate(estimates.items()), strict=True):
+    colors = _palette(list(estimates))
+    for row, (label, estimate) in zip(axes, estimates.items(), strict=True):
         estimate = _series(estimate, f"estimates[{label!r}]", truth.shape)
         for ax, k in zip(row, indices, strict=True):
             span = 1.05 * np.max(np.abs(truth[:, k]))
@@ -262,7 +269,7 @@ def sign_scatter_figure(
                     label=r"$\hat y = y$")  # fmt: skip
             ax.plot([-span, span], [span, -span], color=COLORS["report"], lw=0.8, ls=":",
                     label=r"$\hat y = -y$")  # fmt: skip
-            ax.plot(truth[:, k], estimate[:, k], ".", ms=2.0, color=_color(label, number),
+            ax.plot(truth[:, k], estimate[:, k], ".", ms=2.0, color=colors[label],
                     label="runs")  # fmt: skip
             ax.set_title(f"{label}, t = {t[k]:g} s", fontsize=9)
             ax.set_xlim(-span, span)
@@ -330,11 +337,12 @@ def wrong_sign_figure(
     figure, axes = new_figure(1, 1, height=height)
     ax = axes[0, 0]
     ax.axhline(0.5, color="0.5", lw=0.8, ls="--", label="a coin toss")
-    for number, (label, estimate) in enumerate(estimates.items()):
+    colors = _palette(list(estimates))
+    for label, estimate in estimates.items():
         fraction = wrong_sign_fraction(truth, estimate, threshold)
         if fraction.shape != t.shape:
             raise ValueError(f"estimates[{label!r}] must have {t.size} times")
-        ax.plot(t, fraction, color=_color(label, number), lw=1.2, label=label)
+        ax.plot(t, fraction, color=colors[label], lw=1.2, label=label)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"runs with the wrong sign of $\hat y$ [-]")
     ax.set_ylim(0.0, 0.7)
