@@ -50,11 +50,15 @@ def lie_derivatives(order: int, sensors: tuple[str, ...] = SENSOR_NAMES) -> sp.M
     """``[L_f^k h_i]`` for ``k = 0..order`` and each sensor, stacked by order then sensor.
 
     In the state and input symbols of :mod:`agv.symbolic`, with the parameters ``a``,
-    ``b``, ``r_P``, ``L``, ``I_Py``, ``I_Pz`` and the range's softening as symbols.
+    ``b``, ``r_P``, ``L``, ``I_Py``, ``I_Pz`` and the range's softening as symbols. A
+    selection of the sensors takes its rows from the derivation for all of them (derived
+    once, cached), so leaving sensors out in turn costs no new derivation.
     """
     if isinstance(order, bool) or not isinstance(order, int) or order < 0:
         raise ValueError(f"order must be a non-negative integer, got {order!r}")
     sensors = _check_sensors(sensors)
+    if sensors != SENSOR_NAMES:
+        return lie_derivatives(order)[_rows(order, sensors), :]
     f = sym.state_derivative("derived")
     outputs = sym.measurement_model()
     rows = [outputs[name] for name in sensors]
@@ -65,9 +69,18 @@ def lie_derivatives(order: int, sensors: tuple[str, ...] = SENSOR_NAMES) -> sp.M
     return sp.Matrix(stacked)
 
 
+def _rows(order: int, sensors: tuple[str, ...]) -> list[int]:
+    """The rows of ``sensors`` in the matrices for all sensors, by order then sensor."""
+    m = len(SENSOR_NAMES)
+    return [k * m + SENSOR_NAMES.index(name) for k in range(order + 1) for name in sensors]
+
+
 @cache
 def observability_matrix(order: int, sensors: tuple[str, ...] = SENSOR_NAMES) -> sp.Matrix:
     """The Jacobian of :func:`lie_derivatives` in the state, ``(order + 1) m x 6``."""
+    sensors = _check_sensors(sensors)
+    if sensors != SENSOR_NAMES:
+        return observability_matrix(order)[_rows(order, sensors), :]
     return lie_derivatives(order, sensors).jacobian(sym.STATE)
 
 
@@ -97,11 +110,12 @@ def symbolic_rank(
 
 
 @cache
-def _numeric(order: int, sensors: tuple[str, ...], params: VehicleParams):
+def _numeric(order: int, params: VehicleParams):
+    """Generated code of the matrix for all sensors (a selection takes its rows)."""
     from agv import codegen
 
     values = parameter_substitution(params)
-    entries = codegen.substitute_numbers(list(observability_matrix(order, sensors)), values)
+    entries = codegen.substitute_numbers(list(observability_matrix(order)), values)
     return codegen.generate([*sym.STATE, *sym.INPUT], entries, "numpy", "observability")
 
 
@@ -129,9 +143,10 @@ def numeric_matrix(
     sensors = _check_sensors(sensors)
     states = np.atleast_2d(np.asarray(states, dtype=float))
     inputs = np.broadcast_to(np.asarray(inputs, dtype=float), (states.shape[0], 2))
-    function = _numeric(order, sensors, params or VehicleParams())
+    function = _numeric(order, params or VehicleParams())
     out = function(*states.T, *inputs.T)
-    return out.T.reshape(states.shape[0], (order + 1) * len(sensors), 6)
+    full = out.T.reshape(states.shape[0], (order + 1) * len(SENSOR_NAMES), 6)
+    return full[:, _rows(order, sensors)]
 
 
 @dataclass(frozen=True, eq=False)

@@ -74,3 +74,13 @@ def test_bad_arguments_are_named():
             MOVING, TORQUE, order=1, sensors=ALL, noise_std=[1, 1], state_std=np.ones(6),
             time_scale=1.0,
         )  # fmt: skip
+
+
+def test_a_selection_of_sensors_is_its_rows_of_the_matrix_for_all():
+    kept = ("d_a", "phi_dot")  # not in the order of ALL
+    full = observability.numeric_matrix(MOVING, TORQUE, 1, ALL)[0]
+    rows = [ALL.index(name) + k * len(ALL) for k in range(2) for name in kept]
+    np.testing.assert_array_equal(
+        observability.numeric_matrix(MOVING, TORQUE, 1, kept)[0], full[rows]
+    )
+    assert observability.lie_derivatives(1, kept)[0] == sym.measurement_model()["d_a"]
