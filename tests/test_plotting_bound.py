@@ -36,7 +36,7 @@ def test_bound_figure_draws_each_rmse_and_each_bound_per_state():
     ekf, bound_line = _lines(figure.axes[0], "EKF")[0], _lines(figure.axes[0], "bound")[0]
     assert ekf.get_color() == plotting.COLORS["ekf"]
     assert bound_line.get_color() == plotting.COLORS["bound"] and bound_line.get_linestyle() == "--"
-    labels = [text.get_text() for text in figure.axes[0].get_legend().get_texts()]
+    labels = [text.get_text() for text in figure.legends[0].get_texts()]
     assert set(labels) == {"EKF", "bound", "other", "runs"}
     with pytest.raises(ValueError, match="shape"):
         plotting.bound_figure(T, {"EKF": rmse[:3]}, {})

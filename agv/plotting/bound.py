@@ -71,6 +71,13 @@ def _state_axes(states: Sequence[int], height: float | None, **options) -> tuple
     return figure, list(axes.ravel()[: len(states)])
 
 
+def _legend(figure: Figure, ax) -> None:
+    """The entries of ``ax`` as one legend above the panels, where it hides no curve."""
+    handles, labels = ax.get_legend_handles_labels()
+    figure.legend(handles, labels, loc="outside upper center", fontsize=7,
+                  ncols=min(4, len(labels)), frameon=False)  # fmt: skip
+
+
 def bound_figure(
     t: ArrayLike,
     rmse: Mapping[str, ArrayLike],
@@ -121,7 +128,7 @@ def bound_figure(
     for ax, state in zip(axes, states, strict=True):
         ax.set_ylabel(STATE_LABELS[state])
         ax.set_yscale("log")
-    axes[0].legend(loc="upper right", fontsize=7, ncols=2 if len(rmse) + len(bounds) > 3 else 1)
+    _legend(figure, axes[0])
     return figure
 
 
@@ -167,7 +174,7 @@ def efficiency_figure(
             ax.axhline(floor, color=COLORS["bound"], lw=1.0, ls=":", label="Monte Carlo floor")
         ax.set_ylabel("RMSE / bound, " + STATE_LABELS[state].split(" [")[0] + " [-]")
         ax.set_yscale("log")
-    axes[0].legend(loc="upper right", fontsize=7, ncols=2)
+    _legend(figure, axes[0])
     return figure
 
 
