@@ -16,6 +16,10 @@ parts:
       - file: notebooks/05-rts
       - file: notebooks/06-ukf
       - file: notebooks/07-comparison
+  - caption: Honest filters
+    numbered: true
+    chapters:
+      - file: notebooks/09-bound-and-observability
   - caption: Appendices
     chapters:
       - file: book/checks
