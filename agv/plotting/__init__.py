@@ -7,10 +7,13 @@ chapter can combine them freely. The functions live in one module per part of th
 for the estimators' errors and paths, :mod:`agv.plotting.filtering` for how the filters
 work: their timelines, innovations and settings, :mod:`agv.plotting.comparison` for the
 unscented transform and the comparison of the estimators, :mod:`agv.plotting.consistency`
-for the Monte Carlo evaluation of their consistency, :mod:`agv.plotting.robustness` for
-the filters on bad data) and are all reachable from here.
+for the Monte Carlo evaluation of their consistency, :mod:`agv.plotting.bound` for the
+posterior Cramer-Rao bound and observability, :mod:`agv.plotting.robustness` for the
+filters on bad data) and are all reachable from here.
 """
 
+from agv.plotting.bound import *  # noqa: F403
+from agv.plotting.bound import __all__ as _bound_names
 from agv.plotting.comparison import *  # noqa: F403
 from agv.plotting.comparison import __all__ as _comparison_names
 from agv.plotting.consistency import *  # noqa: F403
@@ -34,4 +37,5 @@ __all__ = [
     *_comparison_names,
     *_consistency_names,
     *_robustness_names,
+    *_bound_names,
 ]
