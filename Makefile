@@ -30,7 +30,6 @@ export PYDEVD_DISABLE_FILE_VALIDATION := 1
 # Progress bars belong to interactive sessions, not to the built pages or the test logs.
 export TQDM_DISABLE := 1
 
-JB_FLAGS := --builder html -W -n --keep-going
 NBVAL_FLAGS := --nbval-lax --nbval-current-env --nbval-cell-timeout=600 \
 	--nbval-sanitize-with tools/nbval_sanitize.cfg -p no:cacheprovider
 
@@ -60,7 +59,7 @@ test-notebooks: $(STAMP)
 	AGV_QUICK=1 $(BIN)/python -m pytest $(NBVAL_FLAGS) notebooks/
 
 book: $(STAMP)
-	$(BIN)/jupyter-book build . $(JB_FLAGS)
+	$(BIN)/python tools/build_book.py
 	$(BIN)/python tools/check_offline.py $(BUILD)/html
 	@echo "open $(BUILD)/html/index.html"
 

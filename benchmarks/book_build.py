@@ -1,8 +1,8 @@
 """Time a clean build of the book: what ``make clean && make book`` does, venv excluded.
 
-Removes ``_build``, then runs ``jupyter-book build . --builder html -W -n --keep-going``
-(every notebook executed, warnings as errors) with the repository's ``.venv``, and prints
-the wall-clock seconds. Run it after ``make venv``::
+Removes ``_build``, then runs ``tools/build_book.py`` (what ``make book`` runs:
+jupyter-book's build, every notebook executed, warnings as errors, Sphinx reading with
+one process per core) with the repository's ``.venv``, and prints the wall-clock seconds. Run it after ``make venv``::
 
     .venv/bin/python benchmarks/book_build.py            # one clean build
     .venv/bin/python benchmarks/book_build.py --repeat 3  # best and all of three
@@ -24,7 +24,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "_build"
-COMMAND = ["jupyter-book", "build", ".", "--builder", "html", "-W", "-n", "--keep-going"]
+COMMAND = ["python", "tools/build_book.py"]
 
 
 def clean_build(log: Path) -> float:

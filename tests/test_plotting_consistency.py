@@ -131,9 +131,9 @@ def test_components_figure_draws_the_measures_against_the_components():
     np.testing.assert_allclose(left.lines[1].get_ydata(), 0.9)  # the target
     np.testing.assert_allclose(right.lines[0].get_ydata(), [1.0, 0.7, 0.6])
     assert list(left.get_xticks()) == components
-    assert left.get_xlabel() == "components $J$"
+    assert left.get_xlabel() == "components $n_c$"
     plt.close(figure)
-    with pytest.raises(ValueError, match="one value per J"):
+    with pytest.raises(ValueError, match="one value per n_c"):
         plotting.components_figure(components, {"a": [0.5]}, {})
 
 

@@ -263,7 +263,7 @@ def components_figure(
     rmse_label: str = "RMSE, relative to one component",
     height: float = 3.4,
 ) -> Figure:
-    """Measures of a Gaussian-sum filter against its number of components ``J``.
+    """Measures of a Gaussian-sum filter against its number of components ``n_c``.
 
     Left: fractions (of grid steps with the averaged NEES in its band, of updates with the
     NIS in its band, ...), with the targets as dashed lines of the same colour. Right:
@@ -272,7 +272,7 @@ def components_figure(
     Parameters
     ----------
     components : sequence of int
-        The values of ``J``, in increasing order.
+        The values of ``n_c``, in increasing order.
     fractions : mapping of label to array_like of shape (len(components),)
         Fractions in [0, 1].
     rmse : mapping of label to array_like of shape (len(components),)
@@ -296,7 +296,7 @@ def components_figure(
         for number, (label, values) in enumerate(series.items()):
             values = np.asarray(values, dtype=float)
             if values.shape != components.shape:
-                raise ValueError(f"{label!r} must have one value per J, got {values.shape}")
+                raise ValueError(f"{label!r} must have one value per n_c, got {values.shape}")
             color = f"C{number + offset}"
             ax.plot(components, values, marker, color=color, label=label)
             if ax is left and label in targets:
@@ -305,7 +305,7 @@ def components_figure(
     left.set_ylim(0.0, 1.02)
     right.set_ylabel(rmse_label)
     for ax in axes[0]:
-        ax.set_xlabel("components $J$")
+        ax.set_xlabel("components $n_c$")
         ax.set_xticks(components)
         ax.legend(loc="best", fontsize=7)
     return figure
@@ -325,8 +325,8 @@ def mixture_weights_figure(
     ----------
     time : array_like, shape (E,)
         The events' times, s.
-    weights : array_like, shape (N, J, E)
-        The weights of the ``J`` components after each event, in each of ``N`` runs (a
+    weights : array_like, shape (N, n_c, E)
+        The weights of the ``n_c`` components after each event, in each of ``N`` runs (a
         Gaussian-sum filter result's ``weights``).
     quantiles : (float, float)
         The band's quantiles over the runs.
@@ -336,7 +336,7 @@ def mixture_weights_figure(
     time = np.asarray(time, dtype=float)
     weights = np.asarray(weights, dtype=float)
     if weights.ndim != 3 or weights.shape[-1] != time.size:
-        raise ValueError(f"weights must have shape (N, J, {time.size}), got {weights.shape}")
+        raise ValueError(f"weights must have shape (N, n_c, {time.size}), got {weights.shape}")
     effective = 1.0 / np.sum(weights**2, axis=1)
     low, high = np.quantile(effective, quantiles, axis=0)
     figure, axes = new_figure(1, 1, height=height)
@@ -344,7 +344,7 @@ def mixture_weights_figure(
     band = f"{quantiles[0]:.0%} to {quantiles[1]:.0%} of {weights.shape[0]} runs"
     ax.fill_between(time, low, high, color="C0", alpha=0.25, lw=0, label=band)
     ax.plot(time, np.median(effective, axis=0), color="C0", label="median")
-    ax.axhline(weights.shape[1], color="0.5", lw=0.8, ls=":", label=f"$J$ = {weights.shape[1]}")
+    ax.axhline(weights.shape[1], color="0.5", lw=0.8, ls=":", label=f"$n_c$ = {weights.shape[1]}")
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"effective components $1/\sum_c w_c^2$")
     ax.set_ylim(0.0, weights.shape[1] + 0.5)
