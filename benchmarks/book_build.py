@@ -2,7 +2,8 @@
 
 Removes ``_build``, then runs ``tools/build_book.py`` (what ``make book`` runs:
 jupyter-book's build, every notebook executed, warnings as errors, Sphinx reading with
-one process per core) with the repository's ``.venv``, and prints the wall-clock seconds. Run it after ``make venv``::
+one process per core) with the repository's ``.venv``, and prints the wall-clock
+seconds. Run it after ``make venv``::
 
     .venv/bin/python benchmarks/book_build.py            # one clean build
     .venv/bin/python benchmarks/book_build.py --repeat 3  # best and all of three
