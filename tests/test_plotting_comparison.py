@@ -75,6 +75,16 @@ def test_rmse_figure_draws_the_rms_over_runs_of_each_state():
     plt.close(figure)
 
 
+def test_rmse_panels_are_labelled_per_state_with_time_on_the_bottom_row():
+    figure, axes = plt.subplots(3, 2)
+    plotting.label_rmse_panels(axes, log=False)
+    labels = [ax.get_ylabel() for ax in axes.ravel()]
+    assert labels == ["RMSE " + label for label in plotting.STATE_LABELS]
+    assert all(ax.get_yscale() == "linear" for ax in axes.ravel())
+    assert [ax.get_xlabel() for ax in axes.ravel()] == ["", "", "", "", "time [s]", "time [s]"]
+    plt.close(figure)
+
+
 def test_paired_figure_counts_the_runs_in_which_the_second_is_better():
     first = np.array([1.0, 2.0, 3.0, 4.0])
     second = np.array([0.5, 2.5, 2.0, 3.0])

@@ -24,6 +24,7 @@ from agv.plotting.style import COLORS, STATE_LABELS, new_figure
 
 __all__ = [
     "angle_mean_figure",
+    "label_rmse_panels",
     "markdown_table",
     "paired_figure",
     "plot_covariance_ellipse",
@@ -193,6 +194,24 @@ def angle_mean_figure(
     return figure
 
 
+def label_rmse_panels(axes: np.ndarray, *, log: bool = True) -> None:
+    """Label a 3 x 2 grid of per-state RMSE panels: state and unit, time on the bottom row.
+
+    Parameters
+    ----------
+    axes : numpy.ndarray of Axes, shape (3, 2)
+        One panel per state, in the state's order, row by row.
+    log : bool
+        Logarithmic RMSE axes.
+    """
+    for index, ax in enumerate(axes.ravel()):
+        ax.set_ylabel("RMSE " + STATE_LABELS[index])
+        if log:
+            ax.set_yscale("log")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+
+
 def rmse_over_time_figure(
     t: ArrayLike,
     errors: Mapping[str, ArrayLike],
@@ -225,12 +244,7 @@ def rmse_over_time_figure(
         rms = np.sqrt(np.mean(error**2, axis=0))
         for index, ax in enumerate(axes.ravel()):
             ax.plot(t, rms[:, index], color=_color(label, number), lw=1.0, label=label)
-    for index, ax in enumerate(axes.ravel()):
-        ax.set_ylabel("RMSE " + STATE_LABELS[index])
-        if log:
-            ax.set_yscale("log")
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
+    label_rmse_panels(axes, log=log)
     axes[0, 0].legend(loc="upper right", fontsize=8, ncols=2)
     return figure
 

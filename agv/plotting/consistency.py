@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
 from agv.evaluation import MonteCarlo
+from agv.plotting.comparison import label_rmse_panels
 from agv.plotting.style import COLORS, STATE_LABELS, new_figure
 
 __all__ = [
@@ -101,12 +102,7 @@ def monte_carlo_rmse_figure(
             ax.plot(result.t, rms[:, index], color=colors[label], lw=1.0, label=label)
             ax.fill_between(result.t, band[:, index, 0], band[:, index, 1],
                             color=colors[label], alpha=0.25, lw=0)  # fmt: skip
-    for index, ax in enumerate(axes.ravel()):
-        ax.set_ylabel("RMSE " + STATE_LABELS[index])
-        if log:
-            ax.set_yscale("log")
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
+    label_rmse_panels(axes, log=log)
     if until is not None:
         axes[0, 0].set_xlim(0.0, until)
     axes[0, 0].legend(loc="upper right", fontsize=7)
