@@ -30,7 +30,7 @@ from agv.filters import mixture
 from agv.filters.forward import Decide, Prediction, Store, check_store, forward
 from agv.filters.gaussian import Correction, correct, symmetrize, wrap_columns
 from agv.filters.presets import COMPONENTS, GATE
-from agv.filters.problem import Problem, prepare
+from agv.filters.problem import Problem, prepare, single_gaussian_settings
 from agv.filters.result import FilterResult
 from agv.filters.system import Method, System
 from agv.filters.timeline import Event, Timing
@@ -117,9 +117,7 @@ def ekf(
     options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
     check_store(store)
     options |= {"store": store, "gate": gate, "iterations": iterations, "system": system}
-    if mixture.split(components)[0].size > 1:
-        return mixture.gaussian_sum(_run, measurements, scenario, x0, P0, components, options)
-    return _run(measurements, scenario, x0, P0=P0, groups=None, **options)
+    return mixture.filter_prior(_run, measurements, scenario, x0, P0, components, options)
 
 
 def _run(
@@ -142,14 +140,7 @@ def _run(
     ``groups``)."""
     options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
     problem = prepare(measurements, scenario, x0, P0=P0, gate=gate, system=system, **options)
-    settings = {
-        **options,
-        "slips": tuple(sorted(slips)),
-        "gate": problem.gate,
-        "iterations": int(iterations),
-        "components": 1,
-        "angle_states": problem.system.angle_states,
-    }
+    settings = single_gaussian_settings(problem, options, iterations=int(iterations))
     return forward(
         problem,
         "ekf" if iterations == 1 else "iekf",

@@ -116,6 +116,25 @@ class Groups:
         return present & ~rejected, rejected
 
 
+def filter_prior(
+    estimator: Callable[..., FilterResult],
+    measurements: Measurements,
+    scenario: Scenario,
+    x0: NDArray[np.float64],
+    P0: NDArray[np.float64] | None,
+    components: int,
+    settings: dict[str, Any],
+) -> FilterResult:
+    """Run ``estimator`` on the prior itself, or on its split when ``components`` > 1.
+
+    The parameters are those of :func:`gaussian_sum`, which does the split; with one
+    component the estimator runs once on ``N(x0, P0)``, with no groups.
+    """
+    if split(components)[0].size > 1:
+        return gaussian_sum(estimator, measurements, scenario, x0, P0, components, settings)
+    return estimator(measurements, scenario, x0, P0=P0, groups=None, **settings)
+
+
 def gaussian_sum(
     estimator: Callable[..., FilterResult],
     measurements: Measurements,

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -121,6 +122,25 @@ def prepare(
         gate=None if gate is None else float(gate),
         gate_threshold=threshold,
     )
+
+
+def single_gaussian_settings(
+    problem: Problem, options: Mapping[str, Any], **specific: Any
+) -> dict[str, Any]:
+    """The settings a single-Gaussian filter run reports in its result.
+
+    ``options`` are the model and timing options it was given (``method``, ``timing``,
+    ``variant``, ``slips``), ``specific`` what belongs to one filter (the EKF's iterations,
+    the UKF's alpha, beta and kappa); the gate and the angle states come from ``problem``.
+    """
+    return {
+        **options,
+        "slips": tuple(sorted(options["slips"])),
+        "gate": problem.gate,
+        **specific,
+        "components": 1,
+        "angle_states": problem.system.angle_states,
+    }
 
 
 def initial_means(x0: ArrayLike, runs: int, n: int, batch: bool) -> NDArray[np.float64]:

@@ -32,7 +32,7 @@ from agv.filters import mixture
 from agv.filters.forward import Decide, Prediction, Store, check_store, forward
 from agv.filters.gaussian import Correction, correct, square_root, symmetrize, wrap
 from agv.filters.presets import COMPONENTS, GATE
-from agv.filters.problem import Problem, prepare
+from agv.filters.problem import Problem, prepare, single_gaussian_settings
 from agv.filters.result import FilterResult
 from agv.filters.system import Method, System
 from agv.filters.timeline import Event, Timing
@@ -96,9 +96,7 @@ def ukf(
         "beta": beta,
         "kappa": kappa,
     }
-    if mixture.split(components)[0].size > 1:
-        return mixture.gaussian_sum(_run, measurements, scenario, x0, P0, components, options)
-    return _run(measurements, scenario, x0, P0=P0, groups=None, **options)
+    return mixture.filter_prior(_run, measurements, scenario, x0, P0, components, options)
 
 
 def _run(
@@ -135,16 +133,9 @@ def _run(
         offsets[:, size + 1 :] = -offsets[:, 1 : size + 1]
         return mean[:, None, :] + offsets, offsets
 
-    settings = {
-        **options,
-        "slips": tuple(sorted(slips)),
-        "gate": problem.gate,
-        "alpha": float(alpha),
-        "beta": float(beta),
-        "kappa": float(kappa),
-        "components": 1,
-        "angle_states": problem.system.angle_states,
-    }
+    settings = single_gaussian_settings(
+        problem, options, alpha=float(alpha), beta=float(beta), kappa=float(kappa)
+    )
     return forward(
         problem,
         "ukf",
