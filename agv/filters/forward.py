@@ -20,7 +20,7 @@ are what is kept (with the components' own run, when every event is stored).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -350,16 +350,4 @@ class _MixtureRecorder(_Recorder):
             {**settings, "components": self.groups.weights.size},
             self._split(fallbacks).sum(axis=1),
         )
-        return FilterResult(
-            name=mixed.name,
-            scenario=mixed.scenario,
-            settings=mixed.settings,
-            t=mixed.t,
-            x=mixed.x,
-            P=mixed.P,
-            grid_events=mixed.grid_events,
-            events=mixed.events,
-            sqrt_fallbacks=mixed.sqrt_fallbacks,
-            components=components,
-            weights=squeeze(self.weights),
-        )
+        return replace(mixed, components=components, weights=squeeze(self.weights))
