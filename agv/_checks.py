@@ -26,6 +26,23 @@ def positive(value: object, name: str) -> float:
     return value
 
 
+def count(value: object, name: str) -> int:
+    """``value`` as an int of at least 1: TypeError if it is not an integer, ValueError if
+    it is below 1."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
+    if value < 1:
+        raise ValueError(f"{name} must be at least 1, got {value}")
+    return int(value)
+
+
+def positive_integer(value: object, name: str) -> int:
+    """``value`` as an int of at least 1; ValueError for anything else, naming it."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
 def finite_array(value: ArrayLike, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
     """``value`` as a new float array of ``shape``: TypeError if it is not numbers,
     ValueError if its shape is other or an entry is NaN or infinite."""

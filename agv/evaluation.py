@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 from tqdm import tqdm
 
+from agv._checks import positive_integer
 from agv.filters.gaussian import wrap
 from agv.filters.result import FilterResult, SmootherResult
 from agv.scenario import Scenario
@@ -385,11 +386,8 @@ def monte_carlo(
     for name, configuration in configurations.items():
         if not isinstance(configuration, Configuration):
             raise TypeError(f"configurations[{name!r}] must be a Configuration")
-    for label, value in (("runs", runs), ("chunk", chunk)):
-        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-            raise ValueError(f"{label} must be a positive integer, got {value!r}")
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    for label, value in (("runs", runs), ("chunk", chunk), ("workers", workers)):
+        positive_integer(value, label)
     seeds = np.random.SeedSequence(seed).spawn(int(runs))
     names = tuple(configurations)
     chunks = [seeds[first : first + chunk] for first in range(0, int(runs), int(chunk))]

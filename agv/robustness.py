@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agv import evaluation
+from agv._checks import positive_integer
 from agv.filters.result import FilterResult, SmootherResult
 from agv.filters.timeline import build_timeline
 from agv.measurements import Measurements
@@ -166,7 +167,7 @@ def filter_spoiled(
     _check_batch(batch)
     x0 = _checked_case(batch, measurements, x0)
     _check_configurations(configurations)
-    _check_workers(workers)
+    positive_integer(workers, "workers")
     return {
         name: _filter_runs(
             batch.scenario, measurements, x0, batch.x[: len(x0)], configuration, workers
@@ -209,7 +210,7 @@ def filter_cases(
     """
     _check_batch(batch)
     _check_configurations(configurations)
-    _check_workers(workers)
+    positive_integer(workers, "workers")
     if not isinstance(cases, Mapping) or not cases:
         raise ValueError("cases must be a non-empty mapping of names to (measurements, x0, names)")
     checked = {}
@@ -338,11 +339,6 @@ def _check_configurations(configurations: object) -> None:
     for name, configuration in configurations.items():
         if not isinstance(configuration, evaluation.Configuration) or configuration.smooth:
             raise ValueError(f"configurations[{name!r}] must be a filter's Configuration")
-
-
-def _check_workers(workers: object) -> None:
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
 
 
 def _check_stream(measurements: object) -> None:

@@ -63,7 +63,7 @@ from scipy.integrate import solve_ivp
 from tqdm import tqdm
 
 from agv import model
-from agv._checks import real
+from agv._checks import count, real
 from agv.measurements import Measurements
 from agv.params import VehicleParams
 from agv.scenario import Scenario
@@ -428,10 +428,7 @@ def simulate_many(
     ValueError
         If ``runs`` is below 1, or as :func:`simulate_batch`.
     """
-    if isinstance(runs, bool) or not isinstance(runs, int | np.integer):
-        raise TypeError(f"runs must be an integer, got {type(runs).__name__}")
-    if runs < 1:
-        raise ValueError(f"runs must be at least 1, got {runs}")
+    count(runs, "runs")
     _check_seed(seed, "seed")
     return simulate_batch(
         scenario,

@@ -23,6 +23,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from agv._checks import positive_integer
+
 Form = Literal["standard", "report-text"]
 _FORMS = ("standard", "report-text")
 
@@ -82,8 +84,7 @@ def unscented_weights(
     ValueError
         If ``n`` is not a positive integer, ``form`` is unknown, or ``n + lambda <= 0``.
     """
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise ValueError(f"n must be a positive integer, got {n!r}")
+    positive_integer(n, "n")
     if form not in _FORMS:
         raise ValueError(f"form must be one of {_FORMS}, got {form!r}")
     sign = -1.0 if form == "standard" else 1.0

@@ -26,6 +26,7 @@ from collections.abc import Collection
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from agv._checks import count
 from agv.filters import mixture
 from agv.filters.forward import Decide, Prediction, Store, check_store, forward
 from agv.filters.gaussian import Correction, correct, symmetrize, wrap_columns
@@ -110,10 +111,7 @@ def ekf(
     TypeError, ValueError
         For arguments of the wrong type, shape or value; the message names the argument.
     """
-    if isinstance(iterations, bool) or not isinstance(iterations, int | np.integer):
-        raise TypeError(f"iterations must be an integer, got {type(iterations).__name__}")
-    if iterations < 1:
-        raise ValueError(f"iterations must be at least 1, got {iterations}")
+    count(iterations, "iterations")
     options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
     check_store(store)
     options |= {"store": store, "gate": gate, "iterations": iterations, "system": system}

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from agv._checks import count
 from agv.filters.gaussian import log_sum_exp, symmetrize, wrap
 from agv.filters.problem import initial_covariance, initial_means
 from agv.filters.result import FilterResult
@@ -65,10 +66,7 @@ def split(
     std : float
         The components' standard deviation (``ratio``, or 1 for one component).
     """
-    if isinstance(components, bool) or not isinstance(components, int | np.integer):
-        raise TypeError(f"components must be an integer, got {type(components).__name__}")
-    if components < 1:
-        raise ValueError(f"components must be at least 1, got {components}")
+    count(components, "components")
     if not 0 < ratio < 1:
         raise ValueError(f"ratio must be in (0, 1), got {ratio}")
     if components == 1:
