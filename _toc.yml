@@ -12,16 +12,16 @@ parts:
   - caption: The estimators
     numbered: true
     chapters:
-      - file: notebooks/04-ekf
-      - file: notebooks/05-rts
-      - file: notebooks/06-ukf
-      - file: notebooks/07-comparison
+      - file: notebooks/05-ekf
+      - file: notebooks/06-rts
+      - file: notebooks/07-ukf
+      - file: notebooks/08-comparison
   - caption: Honest filters
     numbered: true
     chapters:
-      - file: notebooks/08-monte-carlo
-      - file: notebooks/09-bound-and-observability
-      - file: notebooks/10-bad-data
+      - file: notebooks/09-monte-carlo
+      - file: notebooks/10-bound-and-observability
+      - file: notebooks/11-bad-data
   - caption: Appendices
     chapters:
       - file: book/checks

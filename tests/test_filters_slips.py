@@ -1,5 +1,5 @@
 """The report's EKF-listing slips as the filters reproduce them (checks 2 and 3 of the
-book's "Checks on the report", measured in chapter 04-ekf)."""
+book's "Checks on the report", measured in chapter 05-ekf)."""
 
 import numpy as np
 import pytest

@@ -19,7 +19,7 @@ from types import MappingProxyType
 COMPONENTS = 9
 #: Probability of the innovation gate, by default.
 GATE = 0.999
-#: One Gaussian and no gate: the textbook EKF and UKF of chapters 4 to 7.
+#: One Gaussian and no gate: the textbook EKF and UKF of chapters 5 to 8.
 PLAIN = MappingProxyType({"components": 1, "gate": None})
 #: The report's configuration: forward-Euler steps, its tick timing, its printed equations,
 #: one Gaussian and no gate (its listing's two slips are a separate setting, ``slips``).
