@@ -39,9 +39,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agv.filters.gaussian import symmetrize
-from agv.filters.system import AgvSystem, Method, System
+from agv.filters.system import AgvSystem, System
 from agv.filters.timeline import build_timeline
 from agv.measurements import Measurements
+from agv.model import Method
 from agv.scenario import Scenario, Sensor
 
 

@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from agv.model import Variant
 from agv.scenario import InputProfile, Scenario
-from agv.simulation import Variant, simulate
+from agv.simulation import simulate
 
 
 def without_input_noise(scenario: Scenario) -> Scenario:

@@ -28,13 +28,17 @@ from agv.params import VehicleParams
 STATE_NAMES = ("x", "y", "theta", "psi", "psi_dot", "phi_dot")
 INPUT_NAMES = ("tau_phi", "tau_psi")
 SENSOR_NAMES = ("phi_dot", "psi", "x", "d_a")
+#: Indices of the states that are angles, theta and psi: their differences are wrapped.
+ANGLE_STATES = (2, 3)
 #: Softening length of the lidar range ``sqrt(x^2 + y^2 + RANGE_SOFTENING^2)``, m.
 #: A tenth of the lidar's noise standard deviation: it moves the range by at most 1 mm
 #: (at the origin) and by under 0.01 mm once the vehicle is 5 cm away, yet keeps the
 #: range differentiable where the vehicle starts.
 RANGE_SOFTENING = 1e-3
 
+#: Which equations of motion: derived in :mod:`agv.symbolic`, or the report's printed ones.
 Variant = Literal["derived", "report"]
+#: How one discrete step is integrated: forward Euler or the classical Runge-Kutta.
 Method = Literal["euler", "rk4"]
 _VARIANTS = ("derived", "report")
 _METHODS = ("euler", "rk4")

@@ -65,10 +65,10 @@ from tqdm import tqdm
 from agv import model
 from agv._checks import count, real
 from agv.measurements import Measurements
+from agv.model import Variant
 from agv.params import VehicleParams
 from agv.scenario import Scenario
 
-Variant = Literal["derived", "report"]
 Seed = int | np.random.SeedSequence
 #: Where a run starts: ``"fixed"``, the truth at the scenario's ``x0`` and the filters'
 #: initial estimate drawn from ``N(x0, P0)`` (the report's experiment); ``"prior"``, the
@@ -83,11 +83,11 @@ STARTS = ("fixed", "prior")
 #: moves the case study's 30 s end position by about 1e-12 m, and the implicit Radau method
 #: lands within 1e-10 m of it (``tests/test_simulation.py`` checks both, against 1 mm and
 #: 1 um). The work of the torques is integrated with the same tolerances.
-METHOD = "DOP853"
+INTEGRATOR = "DOP853"
 RTOL = 1e-9
 ATOL = 1e-9
-#: The :func:`scipy.integrate.solve_ivp` methods the simulations accept.
-METHODS = ("RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA")
+#: The :func:`scipy.integrate.solve_ivp` methods the simulations accept as ``integrator``.
+INTEGRATORS = ("RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA")
 
 _STREAM_INPUT_NOISE = 0
 _STREAM_INITIAL_ESTIMATE = 1
@@ -102,7 +102,7 @@ class _Simulated:
 
     scenario: Scenario
     variant: Variant
-    method: str
+    integrator: str
     rtol: float
     atol: float
     start: Start
@@ -137,8 +137,8 @@ class Run(_Simulated):
         The scenario simulated.
     variant : {"derived", "report"}
         Which equations of motion made the truth.
-    method : str
-        The solve_ivp method.
+    integrator : str
+        The solve_ivp method that integrated the truth.
     rtol, atol : float
         The solver tolerances.
     start : {"fixed", "prior"}
@@ -183,7 +183,7 @@ class Batch(_Simulated):
 
     Attributes
     ----------
-    scenario, variant, method, rtol, atol
+    scenario, variant, integrator, rtol, atol
         As for :class:`Run`.
     t : numpy.ndarray, shape (N + 1,)
         Filter grid ``k dt``, s.
@@ -234,7 +234,7 @@ class Batch(_Simulated):
             scenario=self.scenario,
             seed=self.seeds[index],
             variant=self.variant,
-            method=self.method,
+            integrator=self.integrator,
             rtol=self.rtol,
             atol=self.atol,
             start=self.start,
@@ -257,7 +257,7 @@ def simulate(
     variant: Variant = "derived",
     rtol: float = RTOL,
     atol: float = ATOL,
-    method: str = METHOD,
+    integrator: str = INTEGRATOR,
     start: Start = "fixed",
 ) -> Run:
     """Simulate one run of ``scenario``.
@@ -273,8 +273,8 @@ def simulate(
         report's printed ones.
     rtol, atol : float
         Relative and absolute tolerances of the integrator.
-    method : str
-        A :func:`scipy.integrate.solve_ivp` method; DOP853 by default.
+    integrator : str
+        A :func:`scipy.integrate.solve_ivp` method (:data:`INTEGRATORS`); DOP853 by default.
     start : {"fixed", "prior"}
         Whether the truth starts at the scenario's ``x0`` and the initial estimate is
         drawn, or the other way round (:data:`Start`).
@@ -288,7 +288,7 @@ def simulate(
     TypeError
         If ``scenario`` is not a Scenario or ``seed`` not an integer or SeedSequence.
     ValueError
-        If ``seed`` is negative, ``variant`` or ``method`` unknown, or a tolerance not in
+        If ``seed`` is negative, ``variant`` or ``integrator`` unknown, or a tolerance not in
         (0, 1).
     RuntimeError
         If the integrator fails.
@@ -300,7 +300,7 @@ def simulate(
         variant=variant,
         rtol=rtol,
         atol=atol,
-        method=method,
+        integrator=integrator,
         progress=False,
         start=start,
     )
@@ -314,7 +314,7 @@ def simulate_batch(
     variant: Variant = "derived",
     rtol: float = RTOL,
     atol: float = ATOL,
-    method: str = METHOD,
+    integrator: str = INTEGRATOR,
     progress: bool = True,
     start: Start = "fixed",
 ) -> Batch:
@@ -330,7 +330,7 @@ def simulate_batch(
         What to simulate.
     seeds : iterable of (int or numpy.random.SeedSequence)
         One seed per run, as :func:`simulate` takes them; at least one.
-    variant, rtol, atol, method, start
+    variant, rtol, atol, integrator, start
         As for :func:`simulate`.
     progress : bool
         Show a progress bar over the pieces of the integration (tqdm). When true, the
@@ -346,12 +346,12 @@ def simulate_batch(
         If ``scenario`` is not a Scenario, ``seeds`` not an iterable or one of them not an
         integer or SeedSequence.
     ValueError
-        If ``seeds`` is empty, a seed negative, ``variant`` or ``method`` unknown, or a
+        If ``seeds`` is empty, a seed negative, ``variant`` or ``integrator`` unknown, or a
         tolerance not in (0, 1).
     RuntimeError
         If the integrator fails.
     """
-    _check_arguments(scenario, variant, rtol, atol, method)
+    _check_arguments(scenario, variant, rtol, atol, integrator)
     if start not in STARTS:
         raise ValueError(f"start must be one of {STARTS}, got {start!r}")
     seeds = _check_seeds(seeds)
@@ -363,7 +363,7 @@ def simulate_batch(
     initial, estimate = (fixed, drawn) if start == "fixed" else (drawn, fixed)
     times = _sample_times(scenario)
     on_grid, at_times = _integrate(
-        scenario, input_noise, initial, times, variant, method, rtol, atol, progress
+        scenario, input_noise, initial, times, variant, integrator, rtol, atol, progress
     )
     measurements, true_measurements = _sample(scenario, times, at_times[..., :6], draws)
     u_nominal = _frozen(scenario.inputs(scenario.grid[:-1]))
@@ -371,7 +371,7 @@ def simulate_batch(
         scenario=scenario,
         seeds=seeds,
         variant=variant,
-        method=method,
+        integrator=integrator,
         rtol=float(rtol),
         atol=float(atol),
         start=start,
@@ -395,7 +395,7 @@ def simulate_many(
     variant: Variant = "derived",
     rtol: float = RTOL,
     atol: float = ATOL,
-    method: str = METHOD,
+    integrator: str = INTEGRATOR,
     progress: bool = True,
     start: Start = "fixed",
 ) -> Batch:
@@ -414,7 +414,7 @@ def simulate_many(
         The number of runs, at least 1.
     seed : int or numpy.random.SeedSequence
         The parent seed (a non-negative integer).
-    variant, rtol, atol, method, progress
+    variant, rtol, atol, integrator, progress
         As for :func:`simulate_batch`.
 
     Returns
@@ -436,20 +436,20 @@ def simulate_many(
         variant=variant,
         rtol=rtol,
         atol=atol,
-        method=method,
+        integrator=integrator,
         progress=progress,
         start=start,
     )
 
 
 def _check_arguments(
-    scenario: object, variant: object, rtol: object, atol: object, method: object
+    scenario: object, variant: object, rtol: object, atol: object, integrator: object
 ) -> None:
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
     model.check_variant(variant)
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
     for name, value in (("rtol", rtol), ("atol", atol)):
         if not 0 < real(value, name) < 1:
             raise ValueError(f"{name} must be in (0, 1), got {value}")
@@ -611,7 +611,7 @@ def _integrate(
     initial: NDArray[np.float64],
     times: NDArray[np.float64],
     variant: Variant,
-    method: str,
+    integrator: str,
     rtol: float,
     atol: float,
     progress: bool,
@@ -631,7 +631,7 @@ def _integrate(
     exact = (index < cuts.size) & (cuts[np.minimum(index, cuts.size - 1)] == times)
     piece_of = np.clip(index - 1, 0, pieces - 1)
     at_times = np.empty((times.size, runs, _AUGMENTED))
-    options = _solver_options(method, runs)
+    options = _solver_options(integrator, runs)
     # tqdm reads TQDM_DISABLE as the default of `disable`, which an explicit value overrides:
     # pass it only to turn the bar off.
     bar = tqdm(range(pieces), desc="truth", unit="piece", **({} if progress else {"disable": True}))
@@ -641,7 +641,7 @@ def _integrate(
             _augmented_dynamics,
             (cuts[i], cuts[i + 1]),
             states[i].ravel(),
-            method=method,
+            method=integrator,
             rtol=rtol,
             atol=atol,
             args=(inputs[:, i], scenario.params, variant),
@@ -659,16 +659,16 @@ def _integrate(
     return on_grid.transpose(1, 0, 2), at_times.transpose(1, 0, 2)
 
 
-def _solver_options(method: str, runs: int) -> dict[str, Any]:
+def _solver_options(integrator: str, runs: int) -> dict[str, Any]:
     """The Jacobian's structure for the implicit methods: one 7 x 7 block per run.
 
     Without it they would estimate the full Jacobian of the stacked system by finite
     differences, one right-hand side evaluation per state of every run.
     """
-    if method in ("Radau", "BDF"):
+    if integrator in ("Radau", "BDF"):
         block = np.ones((_AUGMENTED, _AUGMENTED))
         return {"jac_sparsity": scipy.sparse.kron(scipy.sparse.identity(runs), block).tocsc()}
-    if method == "LSODA":
+    if integrator == "LSODA":
         return {"lband": _AUGMENTED - 1, "uband": _AUGMENTED - 1}
     return {}
 

@@ -12,7 +12,7 @@ import statistics
 import time
 
 from agv.scenario import case_study
-from agv.simulation import ATOL, METHOD, RTOL, simulate
+from agv.simulation import ATOL, INTEGRATOR, RTOL, simulate
 
 
 def main() -> None:
@@ -30,7 +30,7 @@ def main() -> None:
         simulate(scenario, args.seed)
         durations.append(time.perf_counter() - start)
     print(
-        f"simulate(case_study(), {args.seed}) with {METHOD}, rtol={RTOL:g}, atol={ATOL:g}: "
+        f"simulate(case_study(), {args.seed}) with {INTEGRATOR}, rtol={RTOL:g}, atol={ATOL:g}: "
         f"median {statistics.median(durations):.2f} s over {args.repeats} runs"
     )
 

@@ -56,7 +56,7 @@ def _within_sigmas(estimate, expected, sigma, k=5.0):
         (dict(seed=0, rtol=0.0), ValueError, "rtol"),
         (dict(seed=0, atol=-1e-9), ValueError, "atol"),
         (dict(seed=0, atol="1e-9"), TypeError, "atol"),
-        (dict(seed=0, method="Euler"), ValueError, "method"),
+        (dict(seed=0, integrator="Euler"), ValueError, "integrator"),
     ],
 )
 def test_simulate_rejects_bad_arguments(kwargs, error, field):
@@ -179,7 +179,7 @@ def test_an_implicit_integrator_agrees_on_the_end_position(case_runs):
     # Radau (implicit, order 5) shares nothing with DOP853 but the cuts. One micrometre is far
     # below any sensor's resolution, while a broken integration or a misplaced input edge
     # moves the end point by metres (the trajectory is very sensitive to the steering pulse).
-    other = simulate(case_study(), 1, method="Radau", rtol=1e-10, atol=1e-10)
+    other = simulate(case_study(), 1, integrator="Radau", rtol=1e-10, atol=1e-10)
     shift = np.hypot(*(other.x[-1, :2] - case_runs[0].x[-1, :2]))
     assert shift < 1e-6
 

@@ -167,9 +167,9 @@ def test_samples_inside_a_piece_are_the_truth_at_their_time():
 @pytest.mark.parametrize("method", ["Radau", "LSODA"])
 def test_implicit_methods_give_each_single_run(method):
     scenario = _short_case(1.0)
-    batch = simulate_batch(scenario, [1, 2, 3], method=method, progress=False)
+    batch = simulate_batch(scenario, [1, 2, 3], integrator=method, progress=False)
     for i, seed in enumerate(batch.seeds):
-        single = simulate(scenario, seed, method=method)
+        single = simulate(scenario, seed, integrator=method)
         np.testing.assert_allclose(batch.x[i], single.x, rtol=0, atol=1e-6)
 
 
@@ -237,7 +237,7 @@ def test_simulate_batch_rejects_bad_seeds(seeds, error, match):
         (dict(runs=True, seed=1), TypeError, "runs must be an integer"),
         (dict(runs=2, seed=-1), ValueError, "seed must be non-negative"),
         (dict(runs=2, seed="1"), TypeError, "seed must be an int"),
-        (dict(runs=2, seed=1, method="Euler"), ValueError, "method"),
+        (dict(runs=2, seed=1, integrator="Euler"), ValueError, "integrator"),
         (dict(runs=2, seed=1, rtol=2.0), ValueError, "rtol"),
     ],
 )

@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from functools import cache, cached_property
-from typing import Literal, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,7 +31,6 @@ from agv.params import VehicleParams
 #: measures the steering angle (check 2); ``"ipy"``, the steering equation has ``I_Py``
 #: where it should have ``I_Pz`` (check 3).
 SLIPS = ("psi_dot", "ipy")
-Method = Literal["rk4", "euler"]
 
 
 class System(Protocol):
@@ -86,13 +85,13 @@ class AgvSystem:
     """
 
     params: VehicleParams = field(default_factory=VehicleParams)
-    method: Method = "rk4"
+    method: model.Method = "rk4"
     variant: model.Variant = "derived"
     slips: frozenset[str] = frozenset()
 
     state_size = 6
     noise_size = 2
-    angle_states = (2, 3)
+    angle_states = model.ANGLE_STATES
     angle_sensors = frozenset({"psi"})
 
     def __post_init__(self) -> None:

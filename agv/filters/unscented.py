@@ -34,10 +34,10 @@ from agv.filters.gaussian import Correction, correct, square_root, symmetrize, w
 from agv.filters.presets import COMPONENTS, GATE
 from agv.filters.problem import Problem, prepare, single_gaussian_settings
 from agv.filters.result import FilterResult
-from agv.filters.system import Method, System
+from agv.filters.system import System
 from agv.filters.timeline import Event, Timing
 from agv.measurements import Measurements
-from agv.model import Variant
+from agv.model import Method, Variant
 from agv.scenario import Scenario
 from agv.unscented import UnscentedWeights, unscented_weights
 
