@@ -38,6 +38,7 @@ from typing import Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from agv.filters.augmented import augmented_prior, augmented_transition, linearised_flow
 from agv.filters.gaussian import symmetrize
 from agv.filters.system import AgvSystem, System
 from agv.filters.timeline import build_timeline
@@ -131,34 +132,24 @@ def posterior_crb(
     system = AgvSystem(scenario.params, method) if system is None else system
     n = system.state_size
     truth = np.asarray(truths.x, dtype=float).reshape(-1, *np.shape(truths.x)[-2:])
-    noise = np.asarray(truths.input_noise, dtype=float).reshape(truth.shape[0], -1, 2)
     runs = truth.shape[0]
+    noise = np.asarray(truths.input_noise, dtype=float).reshape(runs, -1, system.noise_size)
     measurements = truths.measurements
     missing = np.isnan(np.asarray(measurements.values).reshape(runs, -1))
     timeline = build_timeline(scenario, measurements, "exact")
     grid = scenario.grid
     P0 = scenario.P0 if P0 is None else np.asarray(P0, dtype=float)
-    na = n + system.noise_size
-    cov = np.zeros((runs, na, na))
-    cov[:, :n, :n] = P0
-    cov[:, n:, n:] = scenario.input_noise_cov
+    _, cov = augmented_prior(truth[:, 0], P0, scenario.input_noise_cov)
     state = truth[:, 0]
     grid_cov = np.empty((runs, grid.size, n, n))
-    # The augmented transition [[F, D], [0, I]]; its noise block is zeroed at grid times,
-    # where the step's noise is dropped (and a fresh one enters below).
-    A = np.zeros((runs, na, na))
     step = 0
     for j, event in enumerate(timeline.events):
         if j:
-            (duration, nominal), *rest = event.pieces
-            state, F, D = system.flow_jacobians(state, nominal + noise[:, step], duration)
-            for duration, nominal in rest:
-                state, F_piece, D_piece = system.flow_jacobians(
-                    state, nominal + noise[:, step], duration
-                )
-                F, D = F_piece @ F, F_piece @ D + D_piece
-            A[:, :n, :n], A[:, :n, n:] = F, D
-            A[:, n:, n:] = 0.0 if event.fresh_noise else np.eye(system.noise_size)
+            # The augmented transition along the truth, with the noise the step held; its
+            # noise block is zero at grid times, where the step's noise is dropped (and a
+            # fresh one enters below).
+            state, F, D = linearised_flow(system, state, noise[:, step], event.pieces)
+            A = augmented_transition(F, D, event.fresh_noise)
             cov = A @ cov @ np.swapaxes(A, 1, 2)
         if event.fresh_noise:
             step = int(np.searchsorted(grid, event.time))

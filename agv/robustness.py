@@ -26,7 +26,6 @@ from numpy.typing import NDArray
 from agv import evaluation
 from agv._checks import positive_integer
 from agv.filters.result import FilterResult, SmootherResult
-from agv.filters.timeline import build_timeline
 from agv.measurements import Measurements
 
 if TYPE_CHECKING:
@@ -97,14 +96,13 @@ def rejected_samples(result: FilterResult, measurements: Measurements) -> NDArra
     if not isinstance(result, FilterResult):
         raise TypeError(f"result must be a FilterResult, got {type(result).__name__}")
     _check_stream(measurements)
-    timeline = build_timeline(result.scenario, measurements, result.settings["timing"])
-    if len(timeline.events) != result.events.time.size:
+    events = result.events
+    present = events.records >= 0
+    if int(present.sum()) != len(measurements) or not np.array_equal(
+        events.sensors[present], measurements.sensors[events.records[present]]
+    ):
         raise ValueError("result must be the filter's result on these measurements")
-    events = np.asarray(result.events.rejected)
-    rejected = np.zeros((*events.shape[:-2], len(measurements)), dtype=bool)
-    for j, event in enumerate(timeline.events):
-        rejected[..., event.records] = events[..., j, : event.records.size]
-    return rejected
+    return events.by_record(np.asarray(events.rejected))
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,8 +1,9 @@
 """The weights and sigma points of the scaled unscented transform.
 
-The scaled unscented transform (Wan and van der Merwe 2000; Julier and Uhlmann 2004) represents a
-Gaussian of dimension ``n`` by ``2 n + 1`` sigma points, the mean and the mean plus and
-minus the columns of a square root of the covariance scaled by ``sqrt(n + lambda)``, with
+The scaled unscented transform (Wan and van der Merwe 2000; Julier and Uhlmann 2004)
+represents a Gaussian of dimension ``n`` by ``2 n + 1`` sigma points, the mean and the mean
+plus and minus the columns of a square root of the covariance scaled by
+``sqrt(n + lambda)``, with
 
 * ``lambda = alpha^2 (n + kappa) - n``;
 * mean weights ``Wm0 = lambda / (n + lambda)`` and ``Wm_i = 1 / (2 (n + lambda))``;
@@ -100,18 +101,39 @@ def unscented_weights(
     )
 
 
+def sigma_offsets(root: NDArray[np.float64], weights: UnscentedWeights) -> NDArray[np.float64]:
+    """The sigma points' offsets from the mean: 0, then plus and minus the columns of the
+    square root ``root`` scaled by ``sqrt(n + lambda)``.
+
+    Parameters
+    ----------
+    root : numpy.ndarray, shape (..., n, n)
+        A square root ``L L^T = P`` of the covariance (a Cholesky factor, or another).
+    weights : UnscentedWeights
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2 n + 1, n)
+    """
+    n = root.shape[-1]
+    offsets = np.zeros((*root.shape[:-2], 2 * n + 1, n))
+    offsets[..., 1 : n + 1, :] = weights.spread * np.swapaxes(root, -1, -2)
+    offsets[..., n + 1 :, :] = -offsets[..., 1 : n + 1, :]
+    return offsets
+
+
 def sigma_points(mean: ArrayLike, cov: ArrayLike, weights: UnscentedWeights) -> NDArray[np.float64]:
-    """The ``2 n + 1`` sigma points of a Gaussian, shape (2 n + 1, n).
+    """The ``2 n + 1`` sigma points of a Gaussian (or of a stack of them), shape
+    (..., 2 n + 1, n): the mean plus :func:`sigma_offsets`.
 
     The square root of ``cov`` is its Cholesky factor; any square root gives the same
     mean and covariance of a linear map, and the report uses one from the SVD.
     """
     mean = np.asarray(mean, dtype=float)
     root = np.linalg.cholesky(np.asarray(cov, dtype=float))
-    if mean.shape != (weights.n,):
-        raise ValueError(f"mean must have shape ({weights.n},), got {mean.shape}")
-    offsets = weights.spread * root.T
-    return np.concatenate([mean[None, :], mean + offsets, mean - offsets])
+    if mean.shape[-1:] != (weights.n,):
+        raise ValueError(f"mean must have shape (..., {weights.n}), got {mean.shape}")
+    return mean[..., None, :] + sigma_offsets(root, weights)
 
 
 def unscented_transform(

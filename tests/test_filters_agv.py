@@ -111,7 +111,7 @@ def test_the_report_slips_change_the_estimate(scenario, run):
         **filters.PLAIN,
     )
     assert np.max(np.abs(plain.x - slipped.x)) > 1e-3
-    assert slipped.settings["slips"] == ("ipy", "psi_dot")
+    assert slipped.options.slips == ("ipy", "psi_dot")
 
 
 def test_the_gate_rejects_a_gross_outlier_and_reports_it(scenario):

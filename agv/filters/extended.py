@@ -1,17 +1,15 @@
 """The extended Kalman filter, with an optional iterated (Gauss-Newton) update.
 
-Prediction from one event to the next linearises the discrete step about the current
-mean: over each piece of constant nominal torque ``u``, ``x <- f_d(x, u + w)`` with the
-Jacobians ``F = df_d/dx`` and ``D = df_d/dw`` composed over the pieces. On the augmented
-state ``x^a = (x, w)``, inside a grid step the noise ``w`` stays (it is the same until the
-step ends), and at a grid time it is replaced by the next step's fresh noise:
+:func:`ekf` checks its arguments once (:func:`agv.filters.problem.prepare`) and runs the
+loop :func:`run` over the events of the timeline: at each event the prediction from the
+previous one (:func:`predict`), then the update with the samples present (:func:`update`).
 
-    A = [[F, D], [0, I]]  inside a step,   A = [[F, D], [0, 0]]  at a grid time,
-    P^a <- A P^a A^T  (+ blockdiag(0, Q) at a grid time).
-
-So the noise's effect over a whole step is ``D Q D^T``, and a sample inside the step
-also tells the filter about that step's ``w``. The update is the Kalman update of the
-samples present at the event, stacked, in Joseph form (:func:`agv.filters.gaussian.correct`).
+The filter works on the augmented state ``x^a = (x, w)`` (:mod:`agv.filters.augmented`):
+inside a grid step the noise ``w`` stays (it is the same until the step ends), and at a
+grid time it is replaced by the next step's fresh noise. So the noise's effect over a whole
+step is ``D Q D^T``, and a sample inside the step also tells the filter about that step's
+``w``. The update is the Kalman update of the samples present at the event, stacked, in
+Joseph form (:func:`agv.filters.gaussian.correct`).
 
 With ``iterations > 1`` the update is iterated (Bell and Cathey 1993): the measurement
 function is relinearised about the updated mean, ``x_(i+1) = x^- + K_i (z - h(x_i) -
@@ -26,23 +24,24 @@ from collections.abc import Collection
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from agv._checks import count
-from agv.filters import mixture
-from agv.filters.forward import Decide, Prediction, Store, check_store, forward
+from agv.filters import record
+from agv.filters.augmented import augmented_transition, linearised_flow
+from agv.filters.gate import Gate
 from agv.filters.gaussian import Correction, correct, symmetrize, wrap_columns
+from agv.filters.options import EkfOptions, Store
 from agv.filters.presets import COMPONENTS, GATE
-from agv.filters.problem import Problem, prepare, single_gaussian_settings
+from agv.filters.problem import Problem, prepare
+from agv.filters.record import Prediction
 from agv.filters.result import FilterResult
-from agv.filters.system import System
+from agv.filters.system import FilterScenario, System
 from agv.filters.timeline import Event, Timing
 from agv.measurements import Measurements
 from agv.model import Method, Variant
-from agv.scenario import Scenario
 
 
 def ekf(
     measurements: Measurements,
-    scenario: Scenario,
+    scenario: FilterScenario,
     x0: ArrayLike,
     *,
     P0: ArrayLike | None = None,
@@ -65,7 +64,7 @@ def ekf(
         once. A NaN sample is missing and skipped, in exactly the runs where it is NaN.
     scenario : Scenario
         The nominal inputs, the input-noise covariance ``Q``, the sensors' variances, the
-        grid and ``P0``.
+        grid and ``P0`` (any :class:`agv.filters.system.FilterScenario`).
     x0 : array_like, shape (6,) or (runs, 6)
         Initial mean: a run's ``x0_estimate`` (starting at the truth would hide the
         transient). One mean serves every run of a batch.
@@ -92,9 +91,9 @@ def ekf(
         configuration; ``**agv.filters.PLAIN`` gives the plain, ungated filter and
         ``**agv.filters.REPORT`` the report's configuration.
     store : {"all", "smoother", "grid"}
-        Keep every event's moments and transition Jacobians; or what a smoother needs, no
-        Jacobians; or only the moments at the grid times and the innovations (a Monte Carlo
-        evaluation, in a fraction of the memory).
+        Keep every event's moments (``"smoother"``: the same, what a smoother needs); or
+        only the moments at the grid times and the innovations (a Monte Carlo evaluation,
+        in a fraction of the memory).
     iterations : int
         Gauss-Newton iterations of each update; 1 is the plain EKF.
     system : System, optional
@@ -111,86 +110,108 @@ def ekf(
     TypeError, ValueError
         For arguments of the wrong type, shape or value; the message names the argument.
     """
-    count(iterations, "iterations")
-    options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
-    check_store(store)
-    options |= {"store": store, "gate": gate, "iterations": iterations, "system": system}
-    return mixture.filter_prior(_run, measurements, scenario, x0, P0, components, options)
-
-
-def _run(
-    measurements: Measurements,
-    scenario: Scenario,
-    x0: ArrayLike,
-    *,
-    P0: ArrayLike | None,
-    method: Method,
-    timing: Timing,
-    variant: Variant,
-    slips: Collection[str],
-    gate: float | None,
-    iterations: int,
-    system: System | None,
-    groups: mixture.Groups | None,
-    store: Store,
-) -> FilterResult:
-    """The EKF of :func:`ekf` on a single Gaussian prior (per run, or per component of
-    ``groups``)."""
-    options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
-    problem = prepare(measurements, scenario, x0, P0=P0, gate=gate, system=system, **options)
-    settings = single_gaussian_settings(problem, options, iterations=int(iterations))
-    return forward(
-        problem,
-        "ekf" if iterations == 1 else "iekf",
-        settings,
-        lambda mean, cov, event: _predict(problem, mean, cov, event),
-        lambda mean, cov, event, values, decide: _update(
-            problem, mean, cov, event, values, iterations, decide
-        ),
-        keeps_transition=True,
-        groups=groups,
+    options = EkfOptions(
+        method=method,
+        timing=timing,
+        variant=variant,
+        slips=slips,
+        gate=gate,
+        components=components,
         store=store,
+        iterations=iterations,
     )
+    problem = prepare(measurements, scenario, x0, P0=P0, system=system, options=options)
+    return run(problem, options)
 
 
-def _predict(problem: Problem, mean: NDArray, cov: NDArray, event: Event) -> Prediction:
-    system = problem.system
+def run(problem: Problem, options: EkfOptions) -> FilterResult:
+    """The EKF over the events of a prepared problem: predict into each event, then update
+    with its samples. ``problem`` may be reused for other options of the same data."""
+    system, events = problem.system, problem.timeline.events
+    mean, cov = problem.prior()
+    recorder = record.start(problem, options.store, mean, cov)
+    for j, event in enumerate(events):
+        if j:
+            prediction = predict(system, mean, cov, event, problem.Q)
+            mean, cov = prediction.mean, prediction.cov
+            recorder.predicted(j, prediction)
+        if event.records.size:
+            samples = problem.samples(event.records)
+            correction = update(
+                system, mean, cov, event, samples, recorder.gate, options.iterations
+            )
+            mean, cov = correction.mean, correction.cov
+            recorder.updated(j, event, correction)
+        recorder.filtered(j, mean, cov)
+    return recorder.result("ekf" if options.iterations == 1 else "iekf", options)
+
+
+def predict(system: System, mean: NDArray, cov: NDArray, event: Event, Q: NDArray) -> Prediction:
+    """The prediction into ``event``, linearised about the previous mean, of every run.
+
+    With ``x^a = (x, w)`` and the Jacobians ``F``, ``D`` of the step composed over the
+    event's pieces (:func:`agv.filters.augmented.linearised_flow`),
+
+        x_j|j-1 = f_d(x_j-1|j-1, u + w_j-1|j-1),
+        w_j|j-1 = w_j-1|j-1 inside a grid step, 0 at a grid time,
+        P^a_j|j-1 = A P^a_j-1|j-1 A^T (+ blockdiag(0, Q) at a grid time),
+
+    with ``A = [[F, D], [0, I]]`` inside a step and ``[[F, D], [0, 0]]`` at a grid time.
+
+    Parameters
+    ----------
+    system : System
+    mean : numpy.ndarray, shape (R, n_a)
+    cov : numpy.ndarray, shape (R, n_a, n_a)
+    event : Event
+        Its pieces and whether it is a grid time.
+    Q : numpy.ndarray, shape (m, m)
+
+    Returns
+    -------
+    Prediction
+        With ``cross_cov = P^a_j-1|j-1 A^T``, what the RTS smoother needs.
+    """
     n = system.state_size
     x, w = mean[:, :n], mean[:, n:]
-    F = D = None
-    for duration, nominal in event.pieces:
-        x, F_piece, D_piece = system.flow_jacobians(x, nominal + w, duration)
-        if F is None:
-            F, D = F_piece, D_piece
-        else:
-            F, D = F_piece @ F, F_piece @ D + D_piece
-    A = np.zeros_like(cov)
-    A[:, :n, :n] = F
-    A[:, :n, n:] = D
+    x, F, D = linearised_flow(system, x, w, event.pieces)
+    A = augmented_transition(F, D, event.fresh_noise)
     predicted = np.empty_like(mean)
     predicted[:, :n] = x
-    if event.fresh_noise:
-        predicted[:, n:] = 0.0
-    else:
-        A[:, n:, n:] = np.eye(system.noise_size)
-        predicted[:, n:] = w
+    predicted[:, n:] = 0.0 if event.fresh_noise else w
     cross = cov @ np.swapaxes(A, 1, 2)
     predicted_cov = A @ cross
     if event.fresh_noise:
-        predicted_cov[:, n:, n:] = problem.Q
-    return Prediction(predicted, symmetrize(predicted_cov), cross, A)
+        predicted_cov[:, n:, n:] = Q
+    return Prediction(predicted, symmetrize(predicted_cov), cross)
 
 
-def _update(
-    problem: Problem,
+def update(
+    system: System,
     mean: NDArray,
     cov: NDArray,
     event: Event,
     values: NDArray,
-    iterations: int,
-    decide: Decide,
+    gate: Gate,
+    iterations: int = 1,
 ) -> Correction:
-    system = problem.system
+    """The update at ``event`` with its samples ``values`` (R, k), linearised about the
+    predicted mean, of every run.
+
+    With the samples' stacked ``h`` and ``H`` (zero in the noise's columns),
+
+        z~ = z - h(x^-)   (angle rows wrapped),   S = H P^- H^T + R,
+        K = P^- H^T S^-1,   x^+ = x^- + K z~,
+        P^+ = (I - K H) P^- (I - K H)^T + K R K^T   (Joseph form),
+
+    over the samples the gate lets through (:mod:`agv.filters.gate`). With
+    ``iterations > 1`` the update is relinearised about its own result ``x_i`` with the
+    residual ``z - h(x_i) - H_i (x^- - x_i)``; the innovations reported are the first ones.
+
+    Returns
+    -------
+    Correction
+    """
     n = system.state_size
     sensors = event.sensors
     angle_rows = tuple(i for i, name in enumerate(sensors) if name in system.angle_sensors)
@@ -208,7 +229,7 @@ def _update(
         cross = cov @ np.swapaxes(H, 1, 2)
         innovation_cov = H @ cross + noise
         if used is None:
-            used, rejected = decide(values, residual, innovation_cov)
+            used, rejected = gate.select(values, residual, innovation_cov)
         correction = correct(
             mean, cov, residual, cross, innovation_cov, event.variances, used, rejected, H
         )

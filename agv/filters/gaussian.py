@@ -50,7 +50,6 @@ class Correction:
     ----------
     mean : numpy.ndarray, shape (R, n)
     cov : numpy.ndarray, shape (R, n, n)
-    gain : numpy.ndarray, shape (R, n, k)
     innovation : numpy.ndarray, shape (R, k)
         NaN where a sample was not used.
     innovation_cov : numpy.ndarray, shape (R, k, k)
@@ -63,37 +62,12 @@ class Correction:
 
     mean: NDArray[np.float64]
     cov: NDArray[np.float64]
-    gain: NDArray[np.float64]
     innovation: NDArray[np.float64]
     innovation_cov: NDArray[np.float64]
     used: NDArray[np.bool_]
     rejected: NDArray[np.bool_]
     nis: NDArray[np.float64]
     log_likelihood: NDArray[np.float64]
-
-
-def select_samples(
-    values: NDArray[np.float64],
-    innovation: NDArray[np.float64],
-    innovation_cov: NDArray[np.float64],
-    threshold: float,
-) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-    """Which samples to use: present (not NaN) and inside the gate.
-
-    A sample is rejected when its squared innovation exceeds ``threshold`` times its own
-    innovation variance ``S_ii``: a chi-square test with one degree of freedom per sample,
-    so that one bad sample does not take the good ones of its event down with it.
-
-    Returns
-    -------
-    used, rejected : numpy.ndarray of bool, shape (R, k)
-    """
-    present = ~np.isnan(values)
-    if np.isinf(threshold):
-        return present, np.zeros_like(present)
-    variance = np.diagonal(innovation_cov, axis1=-2, axis2=-1)
-    rejected = present & (innovation**2 > threshold * variance)  # False where NaN
-    return present & ~rejected, rejected
 
 
 def correct(
@@ -127,7 +101,7 @@ def correct(
     variances : numpy.ndarray, shape (k,)
         The measurement-noise variances (``R`` is diagonal).
     used, rejected : numpy.ndarray of bool, shape (R, k)
-        From :func:`select_samples`.
+        From the update's gate (:mod:`agv.filters.gate`).
     joseph_H : numpy.ndarray, shape (R, k, n), optional
         The EKF's ``H``: the covariance is then updated in Joseph form,
         ``(I - K H) P (I - K H)^T + K R K^T``, which stays symmetric positive definite
@@ -165,7 +139,6 @@ def correct(
     return Correction(
         mean=updated_mean,
         cov=symmetrize(updated_cov),
-        gain=gain,
         innovation=np.where(used, innovation, np.nan),
         innovation_cov=innovation_cov,
         used=used,

@@ -11,29 +11,27 @@ narrower Gaussians, here split along the heading,
 
     N(x_0, P_0) ~ sum_c w_c N(x_0 + mu_c e_theta, P_0 - (sigma^2 - sigma_c^2) e_theta e_theta^T),
 
-runs one filter per component (all of them as one batch), and weighs each by how well it
-predicted the data: ``w_c(k) ~ w_c p(z_1:k | c)``, the product of its innovations'
-densities. Since a component is a hypothesis about the start, fixed in time, the filtered
-and smoothed densities are the mixtures of the components' ones with these weights (the
-smoothed ones with the final weights). The estimate reported is the mixture's mean and
-covariance (moment matching), which is what NEES tests.
+runs one filter per component (all of them stacked as runs of one batch, by
+:func:`split_prior`), and weighs each by how well it predicted the data:
+``w_c(k) ~ w_c p(z_1:k | c)``, the product of its innovations' densities
+(:class:`MixtureWeights`). The gate decides for each mixture as a whole
+(:class:`MixtureGate`), and the filters' recorder forms the mixtures event by event
+(:class:`agv.filters.record.MixtureRecorder`). Since a component is a hypothesis about the
+start, fixed in time, the filtered and smoothed densities are the mixtures of the
+components' ones with these weights (the smoothed ones with the final weights). The
+estimate reported is the mixture's mean and covariance (moment matching), which is what
+NEES tests.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from agv._checks import count
 from agv.filters.gaussian import log_sum_exp, symmetrize, wrap
-from agv.filters.problem import initial_covariance, initial_means
-from agv.filters.result import FilterResult
-from agv.measurements import Measurements
-from agv.scenario import Scenario
 
 #: The state that :func:`split` divides: the heading theta.
 SPLIT_STATE = 2
@@ -79,8 +77,8 @@ def split(
 
 
 @dataclass(frozen=True, eq=False)
-class Groups:
-    """How a batch of filter runs forms Gaussian sums: ``runs`` mixtures of ``K``
+class Mixture:
+    """How a stack of filter runs forms Gaussian sums: ``runs`` mixtures of ``K``
     components each, run-major (component ``c`` of run ``r`` is entry ``r K + c``), with
     their prior weights; ``batch`` tells whether the mixtures are a batch themselves."""
 
@@ -88,109 +86,105 @@ class Groups:
     weights: NDArray[np.float64]
     batch: bool
 
-    def select(
-        self,
-        values: NDArray,
-        innovation: NDArray,
-        innovation_cov: NDArray,
-        log_weights: NDArray,
-        threshold: float,
-    ) -> tuple[NDArray, NDArray]:
-        """Which samples every component of a mixture uses: those present and inside the
-        gate of the mixture's predictive distribution (moment-matched with the current
-        weights), the same for all its components."""
-        count = self.weights.size
-        present = ~np.isnan(values)
-        if np.isinf(threshold):
-            return present, np.zeros_like(present)
-        log_w = log_weights.reshape(self.runs, count)
-        w = np.exp(log_w - log_sum_exp(log_w, axis=1))[:, :, None]
-        nu = np.where(present, innovation, 0.0).reshape(self.runs, count, -1)
-        variance = np.diagonal(innovation_cov, axis1=-2, axis2=-1).reshape(nu.shape)
-        mean = np.sum(w * nu, axis=1)
-        spread = np.sum(w * (variance + (nu - mean[:, None]) ** 2), axis=1)
-        outside = np.repeat(mean**2 > threshold * spread, count, axis=0)
-        rejected = present & outside
-        return present & ~rejected, rejected
+    @property
+    def size(self) -> int:
+        """``K``, the components of each mixture."""
+        return self.weights.size
+
+    def split(self, array: NDArray) -> NDArray:
+        """An array of the stacked components, (runs x K, ...), as (runs, K, ...)."""
+        return array.reshape(self.runs, self.size, *array.shape[1:])
 
 
-def filter_prior(
-    estimator: Callable[..., FilterResult],
-    measurements: Measurements,
-    scenario: Scenario,
-    x0: NDArray[np.float64],
-    P0: NDArray[np.float64] | None,
-    components: int,
-    settings: dict[str, Any],
-) -> FilterResult:
-    """Run ``estimator`` on the prior itself, or on its split when ``components`` > 1.
-
-    The parameters are those of :func:`gaussian_sum`, which does the split; with one
-    component the estimator runs once on ``N(x0, P0)``, with no groups.
-    """
-    if split(components)[0].size > 1:
-        return gaussian_sum(estimator, measurements, scenario, x0, P0, components, settings)
-    return estimator(measurements, scenario, x0, P0=P0, groups=None, **settings)
-
-
-def gaussian_sum(
-    estimator: Callable[..., FilterResult],
-    measurements: Measurements,
-    scenario: Scenario,
-    x0: NDArray[np.float64],
-    P0: NDArray[np.float64] | None,
-    components: int,
-    settings: dict[str, Any],
-) -> FilterResult:
-    """Run ``estimator`` on ``components`` components of the prior and mix them.
+def split_prior(
+    x0: NDArray[np.float64], P0: NDArray[np.float64], components: int, batch: bool
+) -> tuple[NDArray[np.float64], NDArray[np.float64], Mixture]:
+    """The prior ``N(x0_r, P0)`` of every run as ``components`` Gaussians split along the
+    heading (see the module's docstring), stacked as runs.
 
     Parameters
     ----------
-    estimator : callable
-        The single-Gaussian filter (the EKF's or the UKF's), called with ``settings`` and
-        ``groups`` on a batch of runs x components.
-    measurements, scenario, x0, P0
-        As for the estimator.
+    x0 : numpy.ndarray, shape (R, n)
+        Checked initial means.
+    P0 : numpy.ndarray, shape (n, n)
+        Checked initial covariance.
     components : int
-        ``K``.
-    settings : dict
-        The estimator's other keyword arguments.
+        ``K``, at least 2.
+    batch : bool
+        Whether the runs are a batch.
 
     Returns
     -------
-    FilterResult
-        The mixture's moments, with the components' weights after every event (and the
-        components' own run, if every event is stored).
+    x0 : numpy.ndarray, shape (R K, n)
+        The components' means, run-major.
+    P0 : numpy.ndarray, shape (n, n)
+        Every component's covariance.
+    mixture : Mixture
     """
-    if not isinstance(measurements, Measurements):
-        raise TypeError(f"measurements must be a Measurements, got {type(measurements).__name__}")
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
-    n = scenario.x0.size
-    P0 = scenario.P0 if P0 is None else initial_covariance(P0, n)
     means, weights, std = split(components)
     sigma = np.sqrt(P0[SPLIT_STATE, SPLIT_STATE])
     # The prior's heading variance, minus what the components' means now carry.
     direction = P0[:, SPLIT_STATE] / P0[SPLIT_STATE, SPLIT_STATE]
     component_P0 = P0 - (1 - std**2) * P0[SPLIT_STATE, SPLIT_STATE] * np.outer(direction, direction)
-    values = np.asarray(measurements.values)
-    batch = values.ndim == 2
-    runs = values.shape[0] if batch else 1
-    starts = initial_means(x0, runs, n, batch)
-    component_x0 = starts[:, None, :] + (sigma * means)[None, :, None] * direction
-    stacked = Measurements(
-        measurements.times,
-        measurements.sensors,
-        np.repeat(values.reshape(runs, -1), components, axis=0),
-    )
-    return estimator(
-        stacked,
-        scenario,
+    component_x0 = x0[:, None, :] + (sigma * means)[None, :, None] * direction
+    runs = x0.shape[0]
+    return (
         component_x0.reshape(runs * components, -1),
-        P0=symmetrize(component_P0),
-        groups=Groups(runs, weights, batch),
-        **settings,
+        symmetrize(component_P0),
+        Mixture(runs, weights, batch),
     )
+
+
+class MixtureWeights:
+    """The components' weights of every mixture, updated event by event.
+
+    A component is a hypothesis about the start, so its weight after the samples
+    ``z_1:j`` is ``w_c p(z_1:j | c)``: ``log w_c`` plus the log-densities of its
+    innovations (the updates' ``log_likelihood``), normalised.
+    """
+
+    def __init__(self, mixture: Mixture) -> None:
+        self.mixture = mixture
+        self.log = np.tile(np.log(mixture.weights), (mixture.runs, 1))
+
+    def normalised(self) -> NDArray[np.float64]:
+        """The weights, shape (runs, K), each mixture's summing to 1."""
+        return np.exp(self.log - log_sum_exp(self.log, axis=1))
+
+    def log_normalised(self) -> NDArray[np.float64]:
+        """Their logarithms."""
+        return self.log - log_sum_exp(self.log, axis=1)
+
+    def absorb(self, log_likelihood: NDArray[np.float64]) -> None:
+        """Multiply in the components' densities of an update's samples, shape (runs x K,)."""
+        self.log = self.log + self.mixture.split(log_likelihood)
+
+
+@dataclass(frozen=True, eq=False)
+class MixtureGate:
+    """The gate of Gaussian sums (:class:`agv.filters.gate.Gate`): every component of a
+    mixture uses the samples present and inside the gate of the mixture's predictive
+    distribution, moment-matched with the current ``weights``."""
+
+    mixture: Mixture
+    threshold: float
+    weights: MixtureWeights
+
+    def select(
+        self, values: NDArray, innovation: NDArray, innovation_cov: NDArray
+    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """See :meth:`agv.filters.gate.Gate.select`; ``values`` of every component."""
+        present = ~np.isnan(values)
+        if np.isinf(self.threshold):
+            return present, np.zeros_like(present)
+        w = self.weights.normalised()[:, :, None]
+        nu = self.mixture.split(np.where(present, innovation, 0.0))
+        variance = self.mixture.split(np.diagonal(innovation_cov, axis1=-2, axis2=-1))
+        mean = np.sum(w * nu, axis=1)
+        spread = np.sum(w * (variance + (nu - mean[:, None]) ** 2), axis=1)
+        outside = np.repeat(mean**2 > self.threshold * spread, self.mixture.size, axis=0)
+        rejected = present & outside
+        return present & ~rejected, rejected
 
 
 def merge(

@@ -1,49 +1,55 @@
-"""The checked inputs of a filter run: measurements, scenario, start, model and timeline."""
+"""The checked inputs of a filter run: measurements, scenario, start, model and timeline.
+
+:func:`prepare` checks a filter's arguments once and puts them in the shape its loop over
+the events wants (:class:`Problem`): a runs axis always in front, the timeline built, the
+model chosen and, for a Gaussian sum, the prior split into its components, stacked as runs
+(:func:`agv.filters.mixture.split_prior`).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import chi2
 
-from agv._checks import finite_array, real
-from agv.filters.system import AgvSystem, System
-from agv.filters.timeline import Timeline, Timing, build_timeline
+from agv._checks import finite_array
+from agv.filters.augmented import augmented_prior
+from agv.filters.mixture import Mixture, split_prior
+from agv.filters.options import FilterOptions
+from agv.filters.system import AgvSystem, FilterScenario, System
+from agv.filters.timeline import Timeline, build_timeline
 from agv.measurements import Measurements
-from agv.scenario import Scenario
+from agv.params import VehicleParams
 
 
 @dataclass(frozen=True, eq=False)
 class Problem:
-    """Everything a forward pass needs, checked, with a runs axis always in front.
+    """Everything a filter's loop needs, checked, with a runs axis always in front.
 
     Attributes
     ----------
-    scenario : Scenario
+    scenario : FilterScenario
     system : System
     timeline : Timeline
     values : numpy.ndarray, shape (R, n)
-        The samples of every run (R = 1 for a single run), NaN where missing.
+        The samples of every run (R = 1 for a single run), NaN where missing; for a
+        Gaussian sum, of every component of every run (R = runs x K, run-major).
     batch : bool
         Whether the measurements were a batch (the results keep the runs axis).
-    x0 : numpy.ndarray, shape (R, 6)
-        Initial means.
-    P0 : numpy.ndarray, shape (6, 6)
-        Initial covariance.
-    Q : numpy.ndarray, shape (2, 2)
+    x0 : numpy.ndarray, shape (R, n_x)
+        Initial means (of the components, for a Gaussian sum).
+    P0 : numpy.ndarray, shape (n_x, n_x)
+        Initial covariance (of each component, for a Gaussian sum).
+    Q : numpy.ndarray, shape (m, m)
         Input-noise covariance.
-    gate : float or None
-        Probability of the innovation gate, or None for no gate.
     gate_threshold : float
-        ``chi2.ppf(gate, 1)``: a sample whose squared innovation exceeds this many of its
-        variances ``S_ii`` is rejected (infinite without a gate).
+        ``chi2.ppf(gate, 1)``, infinite without a gate (:mod:`agv.filters.gate`).
+    mixture : Mixture or None
+        How the runs form Gaussian sums; None for a single Gaussian.
     """
 
-    scenario: Scenario
+    scenario: FilterScenario
     system: System
     timeline: Timeline
     values: NDArray[np.float64]
@@ -51,32 +57,41 @@ class Problem:
     x0: NDArray[np.float64]
     P0: NDArray[np.float64]
     Q: NDArray[np.float64]
-    gate: float | None
     gate_threshold: float
+    mixture: Mixture | None
 
     @property
     def runs(self) -> int:
+        """``R``, the stacked runs the loop filters at once."""
         return self.values.shape[0]
 
     @property
     def augmented_size(self) -> int:
+        """``n_a``: the states and the input noise (:mod:`agv.filters.augmented`)."""
         return self.system.state_size + self.system.noise_size
+
+    def prior(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The augmented prior of every run, ``(x0, 0)`` and ``blockdiag(P0, Q)``."""
+        return augmented_prior(self.x0, self.P0, self.Q)
+
+    def samples(self, records: NDArray[np.int64]) -> NDArray[np.float64]:
+        """The values of some records in every run, shape (R, len(records))."""
+        return self.values[:, records]
 
 
 def prepare(
     measurements: Measurements,
-    scenario: Scenario,
+    scenario: FilterScenario,
     x0: ArrayLike,
     *,
     P0: ArrayLike | None,
-    method: str,
-    timing: Timing,
-    variant: str,
-    slips: Collection[str],
-    gate: float | None,
     system: System | None,
+    options: FilterOptions,
 ) -> Problem:
-    """Check a filter's arguments and build its timeline; see :func:`agv.filters.ekf`.
+    """Check a filter's data and model and build its timeline; see :func:`agv.filters.ekf`.
+
+    ``options`` are already checked (:mod:`agv.filters.options`); with a system of one's
+    own, the AGV's model options (method, variant, slips) must keep their defaults.
 
     Raises
     ------
@@ -85,62 +100,58 @@ def prepare(
     """
     if not isinstance(measurements, Measurements):
         raise TypeError(f"measurements must be a Measurements, got {type(measurements).__name__}")
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
-    if system is None:
-        system = AgvSystem(scenario.params, method, variant, frozenset(slips))
-    elif (method, variant, tuple(slips)) != ("rk4", "derived", ()):
-        raise ValueError(
-            "method, variant and slips configure the AGV model; with a system of your own "
-            "leave them at their defaults"
+    if not isinstance(scenario, FilterScenario):
+        raise TypeError(
+            "scenario must be a scenario (an agv.scenario.Scenario, or anything with the "
+            f"attributes of agv.filters.system.FilterScenario), got {type(scenario).__name__}"
         )
+    system = _system(scenario, system, options)
     n = system.state_size
+    batch = measurements.runs is not None
     values = measurements.values.reshape(-1, len(measurements))
-    runs = values.shape[0]
-    x0 = initial_means(x0, runs, n, measurements.runs is not None)
-    P0 = scenario.P0 if P0 is None else initial_covariance(P0, n)
+    x0 = initial_means(x0, values.shape[0], n, batch)
+    P0 = initial_covariance(scenario.P0 if P0 is None else P0, n)
     Q = np.asarray(scenario.input_noise_cov, dtype=float)
     if Q.shape != (system.noise_size,) * 2:
         raise ValueError(
             f"scenario.input_noise_cov must be {system.noise_size}x{system.noise_size} for this "
             f"system, got shape {Q.shape}"
         )
-    threshold = np.inf
-    if gate is not None:
-        if not 0 < real(gate, "gate") < 1:
-            raise ValueError(f"gate must be a probability in (0, 1) or None, got {gate}")
-        threshold = float(chi2.ppf(gate, 1))
+    timeline = build_timeline(scenario, measurements, options.timing)
+    mixture = None
+    if options.components > 1:
+        x0, P0, mixture = split_prior(x0, P0, options.components, batch)
+        values = np.repeat(values, options.components, axis=0)
     return Problem(
         scenario=scenario,
         system=system,
-        timeline=build_timeline(scenario, measurements, timing),
+        timeline=timeline,
         values=values,
-        batch=measurements.runs is not None,
+        batch=batch,
         x0=x0,
         P0=P0,
         Q=Q,
-        gate=None if gate is None else float(gate),
-        gate_threshold=threshold,
+        gate_threshold=options.gate_threshold,
+        mixture=mixture,
     )
 
 
-def single_gaussian_settings(
-    problem: Problem, options: Mapping[str, Any], **specific: Any
-) -> dict[str, Any]:
-    """The settings a single-Gaussian filter run reports in its result.
-
-    ``options`` are the model and timing options it was given (``method``, ``timing``,
-    ``variant``, ``slips``), ``specific`` what belongs to one filter (the EKF's iterations,
-    the UKF's alpha, beta and kappa); the gate and the angle states come from ``problem``.
-    """
-    return {
-        **options,
-        "slips": tuple(sorted(options["slips"])),
-        "gate": problem.gate,
-        **specific,
-        "components": 1,
-        "angle_states": problem.system.angle_states,
-    }
+def _system(scenario: FilterScenario, system: System | None, options: FilterOptions) -> System:
+    """The model: the one given, or the AGV of ``scenario.params`` with the options'."""
+    if system is not None:
+        if (options.method, options.variant, options.slips) != ("rk4", "derived", ()):
+            raise ValueError(
+                "method, variant and slips configure the AGV model; with a system of your own "
+                "leave them at their defaults"
+            )
+        return system
+    params = getattr(scenario, "params", None)
+    if not isinstance(params, VehicleParams):
+        raise TypeError(
+            "scenario has no VehicleParams (params) to build the AGV's model from: pass the "
+            "model as system="
+        )
+    return AgvSystem(params, options.method, options.variant, frozenset(options.slips))
 
 
 def initial_means(x0: ArrayLike, runs: int, n: int, batch: bool) -> NDArray[np.float64]:

@@ -4,20 +4,21 @@ Every array of a single run keeps its natural shape; a batch adds a leading runs
 every array that depends on the data (``x``, ``P``, the event moments, innovations), not
 to those that describe the timeline (``t``, the event times and sensors).
 
-The filters work on the *augmented* state ``x^a = (x, w)``: the six vehicle states and the
-two torque noises of the current grid step (see :mod:`agv.filters.timeline`), ``n_a = 8``.
-The event arrays hold those moments; ``x`` and ``P`` on the grid are the vehicle's part.
+The filters work on the *augmented* state ``x^a = (x, w)``: the states and the input noises
+of the current grid step (see :mod:`agv.filters.augmented`); for the AGV its six states and
+two torque noises, ``n_a = 8``. The event arrays hold those moments; ``x`` and ``P`` on the
+grid are the states' part.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from agv.scenario import Scenario
+from agv.filters.options import FilterOptions
+from agv.filters.system import FilterScenario
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,6 +33,9 @@ class Events:
         Grid times, where a new step's input noise enters the augmented state.
     sensors : numpy.ndarray of str, shape (J, m)
         The sensor of each sample of each event, ``""`` where an event has fewer.
+    records : numpy.ndarray of int, shape (J, m)
+        The index in the measurement stream of each sample of each event, -1 where an
+        event has fewer (:meth:`by_record` lays an event array out record by record).
     predicted_mean, filtered_mean : numpy.ndarray, shape (..., J, n_a)
         Augmented mean before and after the event's update (equal if it has no samples).
     predicted_cov, filtered_cov : numpy.ndarray, shape (..., J, n_a, n_a)
@@ -40,9 +44,6 @@ class Events:
         ``Cov(x^a_(j-1), x^a_j)`` under the prediction from the previous event's filtered
         distribution, what a smoother needs (zero for the first event). For the EKF it is
         ``P_(j-1|j-1) A_j^T``. ``None`` for a Gaussian sum (its components hold theirs).
-    transition : numpy.ndarray or None, shape (..., J, n_a, n_a)
-        The EKF's Jacobian ``A_j`` of the augmented prediction from event ``j - 1`` to ``j``
-        (identity for the first event); ``None`` for the UKF and for a Gaussian sum.
     innovation : numpy.ndarray, shape (..., J, m)
         ``z - h(x)`` of each sample (angles wrapped), NaN where a sample was not used
         (missing, rejected by the gate, or padding).
@@ -65,12 +66,12 @@ class Events:
     time: NDArray[np.float64]
     fresh_noise: NDArray[np.bool_]
     sensors: NDArray[np.str_]
+    records: NDArray[np.int64]
     predicted_mean: NDArray[np.float64]
     predicted_cov: NDArray[np.float64]
     filtered_mean: NDArray[np.float64]
     filtered_cov: NDArray[np.float64]
     cross_cov: NDArray[np.float64] | None
-    transition: NDArray[np.float64] | None
     innovation: NDArray[np.float64]
     innovation_cov: NDArray[np.float64]
     used: NDArray[np.bool_]
@@ -78,6 +79,14 @@ class Events:
     nis: NDArray[np.float64]
     dof: NDArray[np.int64]
     log_likelihood: NDArray[np.float64]
+
+    def by_record(self, values: NDArray) -> NDArray:
+        """An array of the events' samples, shape (..., J, m), laid out record by record
+        in the measurement stream's order, shape (..., n)."""
+        present = self.records >= 0
+        laid = np.zeros((*values.shape[:-2], int(present.sum())), dtype=values.dtype)
+        laid[..., self.records[present]] = values[..., present]
+        return laid
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,16 +96,20 @@ class FilterResult:
     Attributes
     ----------
     name : str
-        ``"ekf"`` or ``"ukf"``.
-    scenario : Scenario
+        ``"ekf"``, ``"iekf"`` (more than one iteration) or ``"ukf"``.
+    scenario : FilterScenario
         The scenario whose measurements were filtered.
-    settings : dict
-        The settings the filter ran with (method, timing, variant, slips, gate, ...).
+    options : FilterOptions
+        The options the filter ran with (an :class:`agv.filters.options.EkfOptions` or
+        ``UkfOptions``): among them ``timing`` and ``components``, the number of
+        Gaussian-sum components (1 for a single Gaussian).
+    angle_states : tuple of int
+        The states that are angles, compared on the circle (the model's).
     t : numpy.ndarray, shape (K + 1,)
         The scenario's grid, s; equal to ``Run.t``, so that ``x - run.x`` is the error.
-    x : numpy.ndarray, shape (..., K + 1, 6)
+    x : numpy.ndarray, shape (..., K + 1, n)
         Filtered state at each grid time (after the samples at that time).
-    P : numpy.ndarray, shape (..., K + 1, 6, 6)
+    P : numpy.ndarray, shape (..., K + 1, n, n)
         Its covariance.
     grid_events : numpy.ndarray of int, shape (K + 1,)
         Index of each grid time's event in :attr:`events`.
@@ -113,8 +126,9 @@ class FilterResult:
     """
 
     name: str
-    scenario: Scenario
-    settings: dict[str, Any]
+    scenario: FilterScenario
+    options: FilterOptions
+    angle_states: tuple[int, ...]
     t: NDArray[np.float64]
     x: NDArray[np.float64]
     P: NDArray[np.float64]
@@ -142,9 +156,9 @@ class SmootherResult:
         The forward pass it smoothed.
     t : numpy.ndarray, shape (K + 1,)
         The grid, s.
-    x : numpy.ndarray, shape (..., K + 1, 6)
+    x : numpy.ndarray, shape (..., K + 1, n)
         Smoothed state, given every sample of the run.
-    P : numpy.ndarray, shape (..., K + 1, 6, 6)
+    P : numpy.ndarray, shape (..., K + 1, n, n)
         Its covariance.
     event_mean : numpy.ndarray, shape (..., J, n_a)
         Smoothed augmented mean at every event.
@@ -161,9 +175,14 @@ class SmootherResult:
     event_cov: NDArray[np.float64]
 
     @property
-    def scenario(self) -> Scenario:
+    def scenario(self) -> FilterScenario:
         """The scenario of the filtered run."""
         return self.filter.scenario
+
+    @property
+    def angle_states(self) -> tuple[int, ...]:
+        """The states that are angles (the filter's)."""
+        return self.filter.angle_states
 
     @property
     def runs(self) -> int | None:

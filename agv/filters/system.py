@@ -1,11 +1,18 @@
-"""The state-space models the filters work with: the AGV, and a linear one for checks.
+"""What the filters need of a model and of a scenario; the AGV, and a linear model for checks.
 
-A filter needs, for states stacked along a leading axis (runs of a batch, sigma points):
+A filter needs, of a model (:class:`System`), for states stacked along a leading axis
+(runs of a batch, sigma points):
 
-* ``flow(x, u, h)``: the state after ``h`` seconds with the torques ``u`` held;
+* ``flow(x, u, h)``: the state after ``h`` seconds with the inputs ``u`` held;
 * ``flow_jacobians(x, u, h)``: the same with ``dx_next/dx`` and ``dx_next/du``;
 * ``measure(x, sensors)`` and ``measurement_jacobian(x, sensors)``;
 * which states and which sensors are angles, whose differences are wrapped.
+
+Of a scenario (:class:`FilterScenario`) it needs the grid, the nominal inputs as a
+piecewise-constant profile with its breakpoints, the input-noise covariance, the sensors'
+names and variances, the initial covariance and a name; :class:`agv.scenario.Scenario` is
+one, and a second model brings its own. Only when no system is given does a filter build
+the AGV's, :class:`AgvSystem`, from the scenario's ``params``.
 
 :class:`AgvSystem` is the forklift, with the discretisation and the report's slips as
 settings; :class:`LinearSystem` is a linear time-invariant system with the same interface,
@@ -14,13 +21,13 @@ on which the filters must reproduce the Kalman filter exactly (the tests use it)
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cache, cached_property
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 
 from agv import model
@@ -54,6 +61,70 @@ class System(Protocol):
     def measure_and_jacobian(
         self, x: NDArray, sensors: tuple[str, ...]
     ) -> tuple[NDArray, NDArray]: ...
+
+
+@runtime_checkable
+class InputSchedule(Protocol):
+    """Piecewise-constant nominal inputs: ``schedule(t)`` holds from each breakpoint on
+    (:class:`agv.scenario.InputProfile` is one)."""
+
+    @property
+    def breakpoints(self) -> NDArray[np.float64]:
+        """Strictly increasing times, s, starting at 0."""
+        ...
+
+    def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
+        """The inputs at time(s) ``t``, shape ``(*t.shape, m)``."""
+        ...
+
+
+class SensorSpec(Protocol):
+    """What a filter reads of a sensor (:class:`agv.scenario.Sensor` is one)."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def variance(self) -> float: ...
+
+
+@runtime_checkable
+class FilterScenario(Protocol):
+    """What a filter reads of a scenario; see the module's docstring.
+
+    Attributes
+    ----------
+    name : str
+    grid : numpy.ndarray, shape (K + 1,)
+        Increasing times from 0, s: where each step's input noise is drawn and where the
+        result is reported.
+    inputs : InputSchedule
+        The nominal inputs, ``m`` of them.
+    input_noise_cov : numpy.ndarray, shape (m, m)
+        The covariance of the noise added to the inputs, held over each grid step.
+    sensors : sequence of SensorSpec
+        Names (those of the measurements) and noise variances.
+    P0 : numpy.ndarray, shape (n, n)
+        The default initial covariance.
+    """
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def grid(self) -> NDArray[np.float64]: ...
+
+    @property
+    def inputs(self) -> InputSchedule: ...
+
+    @property
+    def input_noise_cov(self) -> NDArray[np.float64]: ...
+
+    @property
+    def sensors(self) -> Sequence[SensorSpec]: ...
+
+    @property
+    def P0(self) -> NDArray[np.float64]: ...
 
 
 def check_slips(slips: Collection[str]) -> frozenset[str]:

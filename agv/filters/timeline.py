@@ -27,8 +27,9 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from agv.filters.system import FilterScenario
 from agv.measurements import Measurements
-from agv.scenario import TIME_TOLERANCE, Scenario
+from agv.scenario import TIME_TOLERANCE
 
 Timing = Literal["exact", "tick"]
 TIMINGS = ("exact", "tick")
@@ -45,8 +46,9 @@ class Event:
     fresh_noise : bool
         Whether it is a grid time, where a new step's input noise enters.
     pieces : tuple of (float, numpy.ndarray)
-        The prediction from the previous event: durations, s, and nominal torques (2,),
-        N m, of the pieces into which the input profile's edges cut it; empty for the first.
+        The prediction from the previous event: durations, s, and nominal inputs (m,)
+        (the AGV's torques, N m) of the pieces into which the input profile's edges cut
+        it; empty for the first.
     records : numpy.ndarray of int
         Indices into the measurement stream of the samples used here.
     sensors : tuple of str
@@ -73,11 +75,18 @@ class Timeline:
     events : tuple of Event
     grid_events : numpy.ndarray of int, shape (K + 1,)
         Index of the event at each grid time of the scenario.
+    records : numpy.ndarray of int, shape (J, w)
+        The records of each event's samples (as ``Event.records``), padded with -1 to the
+        largest number ``w`` of samples of one event.
+    sensors : numpy.ndarray of str, shape (J, w)
+        Their sensors, padded with ``""``.
     """
 
     timing: Timing
     events: tuple[Event, ...]
     grid_events: NDArray[np.int64]
+    records: NDArray[np.int64]
+    sensors: NDArray[np.str_]
 
     @property
     def times(self) -> NDArray[np.float64]:
@@ -92,16 +101,38 @@ class Timeline:
     @property
     def max_records(self) -> int:
         """The largest number of samples of one event."""
-        return max((event.records.size for event in self.events), default=0)
+        return self.records.shape[1]
+
+    def input_edges(self) -> NDArray[np.float64]:
+        """Where the nominal input the filter predicts with changes, s.
+
+        Walks the prediction pieces of every event: an edge is the start of a piece whose
+        nominal input differs from the previous piece's. With exact timing these are the
+        input profile's own edges; with tick timing the first grid time at or after each.
+        """
+        edges = []
+        previous = None
+        start = self.events[0].time if self.events else 0.0
+        for event in self.events:
+            for duration, nominal in event.pieces:
+                if previous is not None and not np.array_equal(nominal, previous):
+                    edges.append(start)
+                previous = nominal
+                start += duration
+            start = event.time  # no drift from the sum of the durations
+        return np.array(edges)
 
 
-def build_timeline(scenario: Scenario, measurements: Measurements, timing: Timing) -> Timeline:
+def build_timeline(
+    scenario: FilterScenario, measurements: Measurements, timing: Timing
+) -> Timeline:
     """The events at which a filter of ``scenario`` processes ``measurements``.
 
     Parameters
     ----------
-    scenario : Scenario
-        Gives the grid, the input profile and the sensors' variances.
+    scenario : FilterScenario
+        Gives the grid, the input profile and the sensors' variances
+        (:class:`agv.scenario.Scenario`, or another model's).
     measurements : Measurements
         The samples (one run or a batch; only the times and sensors matter here).
     timing : {"exact", "tick"}
@@ -152,7 +183,13 @@ def build_timeline(scenario: Scenario, measurements: Measurements, timing: Timin
                 variances=np.array([variance[name] for name in sensors]),
             )
         )
-    return Timeline(timing, tuple(events), np.flatnonzero(is_grid))
+    width = max((event.records.size for event in events), default=0)
+    records = np.full((len(events), width), -1)
+    sensors = np.full((len(events), width), "", dtype=measurements.sensors.dtype)
+    for j, event in enumerate(events):
+        records[j, : event.records.size] = event.records
+        sensors[j, : event.records.size] = event.sensors
+    return Timeline(timing, tuple(events), np.flatnonzero(is_grid), records, sensors)
 
 
 def _snapped_sample_times(times: NDArray[np.float64], grid: NDArray[np.float64]) -> NDArray:
@@ -171,7 +208,7 @@ def _snapped_sample_times(times: NDArray[np.float64], grid: NDArray[np.float64])
 
 
 def _pieces(
-    scenario: Scenario, event_times: NDArray[np.float64], timing: Timing
+    scenario: FilterScenario, event_times: NDArray[np.float64], timing: Timing
 ) -> list[tuple[tuple[float, NDArray[np.float64]], ...]]:
     """The prediction into each event, cut at the input edges inside it (none into the
     first event)."""

@@ -1,10 +1,15 @@
 """The unscented Kalman filter, on the state augmented with each step's input noise.
 
+:func:`ukf` checks its arguments once (:func:`agv.filters.problem.prepare`) and runs the
+loop :func:`run` over the events of the timeline: at each event sigma points of the
+previous moments pushed through the model (:func:`predict`), then fresh sigma points of
+the predicted moments through the sensors (:func:`update`).
+
 The report's UKF augments the state with the torque noise (``n_a = 8``) and pushes
 ``2 n_a + 1`` sigma points through the model. Here the augmentation is also what carries
 the noise exactly: inside a grid step the points keep their noise coordinates, so a sample
 inside the step updates the joint distribution of state and noise, and at a grid time the
-noise is replaced by the next step's fresh ``N(0, Q)`` (see :mod:`agv.filters.timeline`).
+noise is replaced by the next step's fresh ``N(0, Q)`` (see :mod:`agv.filters.augmented`).
 
 * Sigma points come from a Cholesky factor of the covariance, or from its symmetric
   eigen-decomposition when the factor does not exist (counted in the result).
@@ -23,28 +28,30 @@ noise is replaced by the next step's fresh ``N(0, Q)`` (see :mod:`agv.filters.ti
 from __future__ import annotations
 
 from collections.abc import Collection
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from agv._checks import positive, real
-from agv.filters import mixture
-from agv.filters.forward import Decide, Prediction, Store, check_store, forward
+from agv.filters import record
+from agv.filters.augmented import flow
+from agv.filters.gate import Gate
 from agv.filters.gaussian import Correction, correct, square_root, symmetrize, wrap
+from agv.filters.options import Store, UkfOptions
 from agv.filters.presets import COMPONENTS, GATE
-from agv.filters.problem import Problem, prepare, single_gaussian_settings
+from agv.filters.problem import Problem, prepare
+from agv.filters.record import Prediction
 from agv.filters.result import FilterResult
-from agv.filters.system import System
+from agv.filters.system import FilterScenario, System
 from agv.filters.timeline import Event, Timing
 from agv.measurements import Measurements
 from agv.model import Method, Variant
-from agv.scenario import Scenario
-from agv.unscented import UnscentedWeights, unscented_weights
+from agv.unscented import UnscentedWeights, sigma_offsets, unscented_weights
 
 
 def ukf(
     measurements: Measurements,
-    scenario: Scenario,
+    scenario: FilterScenario,
     x0: ArrayLike,
     *,
     P0: ArrayLike | None = None,
@@ -83,71 +90,161 @@ def ukf(
     TypeError, ValueError
         For arguments of the wrong type, shape or value; the message names the argument.
     """
-    positive(alpha, "alpha")
-    real(beta, "beta")
-    real(kappa, "kappa")
-    options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
-    check_store(store)
-    options |= {
-        "store": store,
-        "gate": gate,
-        "system": system,
-        "alpha": alpha,
-        "beta": beta,
-        "kappa": kappa,
-    }
-    return mixture.filter_prior(_run, measurements, scenario, x0, P0, components, options)
-
-
-def _run(
-    measurements: Measurements,
-    scenario: Scenario,
-    x0: ArrayLike,
-    *,
-    P0: ArrayLike | None,
-    alpha: float,
-    beta: float,
-    kappa: float,
-    method: Method,
-    timing: Timing,
-    variant: Variant,
-    slips: Collection[str],
-    gate: float | None,
-    system: System | None,
-    groups: mixture.Groups | None,
-    store: Store,
-) -> FilterResult:
-    """The UKF of :func:`ukf` on a single Gaussian prior (per run, or per component of
-    ``groups``)."""
-    options = {"method": method, "timing": timing, "variant": variant, "slips": slips}
-    problem = prepare(measurements, scenario, x0, P0=P0, gate=gate, system=system, **options)
-    weights = unscented_weights(problem.augmented_size, alpha, beta, kappa)
-    fallbacks = np.zeros(problem.runs, dtype=int)
-
-    def sigma_points(mean: NDArray, cov: NDArray) -> tuple[NDArray, NDArray]:
-        root, fallback = square_root(cov)
-        fallbacks[:] += fallback
-        size = mean.shape[1]
-        offsets = np.zeros((mean.shape[0], 2 * size + 1, size))
-        offsets[:, 1 : size + 1] = weights.spread * np.swapaxes(root, 1, 2)
-        offsets[:, size + 1 :] = -offsets[:, 1 : size + 1]
-        return mean[:, None, :] + offsets, offsets
-
-    settings = single_gaussian_settings(
-        problem, options, alpha=float(alpha), beta=float(beta), kappa=float(kappa)
-    )
-    return forward(
-        problem,
-        "ukf",
-        settings,
-        lambda mean, cov, event: _predict(problem, weights, sigma_points, mean, cov, event),
-        lambda mean, cov, event, values, decide: _update(
-            problem, weights, sigma_points, mean, cov, event, values, decide
-        ),
-        keeps_transition=False,
-        sqrt_fallbacks=lambda: fallbacks.copy(),
-        groups=groups,
+    options = UkfOptions(
+        method=method,
+        timing=timing,
+        variant=variant,
+        slips=slips,
+        gate=gate,
+        components=components,
         store=store,
+        alpha=alpha,
+        beta=beta,
+        kappa=kappa,
+    )
+    problem = prepare(measurements, scenario, x0, P0=P0, system=system, options=options)
+    return run(problem, options)
+
+
+def run(problem: Problem, options: UkfOptions) -> FilterResult:
+    """The UKF over the events of a prepared problem: predict into each event with the
+    sigma points of the previous moments, then update with those of the predicted ones.
+    ``problem`` may be reused for other options of the same data."""
+    system, events = problem.system, problem.timeline.events
+    weights = unscented_weights(problem.augmented_size, options.alpha, options.beta, options.kappa)
+    fallbacks = np.zeros(problem.runs, dtype=int)
+    mean, cov = problem.prior()
+    recorder = record.start(problem, options.store, mean, cov)
+    for j, event in enumerate(events):
+        if j:
+            points = SigmaPoints.of(mean, cov, weights)
+            fallbacks += points.fallback
+            prediction = predict(system, points, event, problem.Q)
+            mean, cov = prediction.mean, prediction.cov
+            recorder.predicted(j, prediction)
+        if event.records.size:
+            points = SigmaPoints.of(mean, cov, weights)
+            fallbacks += points.fallback
+            samples = problem.samples(event.records)
+            correction = update(system, points, event, samples, recorder.gate)
+            mean, cov = correction.mean, correction.cov
+            recorder.updated(j, event, correction)
+        recorder.filtered(j, mean, cov)
+    return recorder.result("ukf", options, fallbacks)
+
+
+@dataclass(frozen=True, eq=False)
+class SigmaPoints:
+    """The sigma points of every run's Gaussian ``N(mean, cov)``.
+
+    Attributes
+    ----------
+    mean : numpy.ndarray, shape (R, n_a)
+    cov : numpy.ndarray, shape (R, n_a, n_a)
+    points : numpy.ndarray, shape (R, 2 n_a + 1, n_a)
+        ``mean + offsets``, the central point first.
+    offsets : numpy.ndarray, shape (R, 2 n_a + 1, n_a)
+        From :func:`agv.unscented.sigma_offsets`.
+    weights : UnscentedWeights
+    fallback : numpy.ndarray of bool, shape (R,)
+        The runs whose covariance had no Cholesky factor
+        (:func:`~agv.filters.gaussian.square_root`).
+    """
+
+    mean: NDArray[np.float64]
+    cov: NDArray[np.float64]
+    points: NDArray[np.float64]
+    offsets: NDArray[np.float64]
+    weights: UnscentedWeights
+    fallback: NDArray[np.bool_]
+
+    @classmethod
+    def of(cls, mean: NDArray, cov: NDArray, weights: UnscentedWeights) -> SigmaPoints:
+        """Fresh sigma points of the moments ``mean, cov`` of every run."""
+        root, fallback = square_root(cov)
+        offsets = sigma_offsets(root, weights)
+        return cls(mean, cov, mean[:, None, :] + offsets, offsets, weights, fallback)
+
+
+def predict(system: System, points: SigmaPoints, event: Event, Q: NDArray) -> Prediction:
+    """The prediction into ``event``: the sigma points of the previous moments through the
+    model over the event's pieces (:func:`agv.filters.augmented.flow`), of every run.
+
+    With ``X_i = (x_i, w_i)`` the points and ``Y_i = f_d(x_i, u + w_i)`` their images,
+
+        x^-  = sum_i W_m^(i) Y_i   (angles as wrapped offsets, :func:`weighted_moments`),
+        P^-  = sum_i W_c^(i) (Y_i - x^-) (Y_i - x^-)^T,
+        C    = sum_i W_c^(i) (X_i - m) (Y^a_i - x^a-)^T,
+
+    on the augmented state: inside a grid step the points keep their noise coordinates,
+    ``Y^a_i = (Y_i, w_i)``; at a grid time the noise is replaced by a fresh ``N(0, Q)``,
+    independent of the state (``P^a- = blockdiag(P^-, Q)``).
+
+    Returns
+    -------
+    Prediction
+        With ``cross_cov = C``, what the unscented RTS smoother needs.
+    """
+    n = system.state_size
+    weights = points.weights
+    runs, count, size = points.points.shape
+    x = points.points[:, :, :n].reshape(runs * count, n)
+    w = points.points[:, :, n:].reshape(runs * count, size - n)
+    x = flow(system, x, w, event.pieces).reshape(runs, count, n)
+    if event.fresh_noise:
+        x_mean, x_dev = weighted_moments(x, weights, system.angle_states)
+        predicted = np.zeros((runs, size))
+        predicted[:, :n] = x_mean
+        deviations = np.zeros_like(points.points)
+        deviations[:, :, :n] = x_dev
+        predicted_cov = _weighted_outer(weights.covariance, deviations, deviations)
+        predicted_cov[:, n:, n:] = Q
+    else:
+        propagated = np.concatenate([x, points.points[:, :, n:]], axis=2)
+        predicted, deviations = weighted_moments(propagated, weights, system.angle_states)
+        predicted_cov = _weighted_outer(weights.covariance, deviations, deviations)
+    cross = _weighted_outer(weights.covariance, points.offsets, deviations)
+    return Prediction(predicted, symmetrize(predicted_cov), cross)
+
+
+def update(
+    system: System, points: SigmaPoints, event: Event, values: NDArray, gate: Gate
+) -> Correction:
+    """The update at ``event`` with its samples ``values`` (R, k): the sigma points of the
+    predicted moments through the sensors, of every run.
+
+    With ``Z_i = h(X_i)`` the points' readings,
+
+        z^ = sum_i W_m^(i) Z_i   (angle rows as wrapped offsets),
+        S  = sum_i W_c^(i) (Z_i - z^) (Z_i - z^)^T + R,
+        C  = sum_i W_c^(i) (X_i - m) (Z_i - z^)^T,
+        K  = C S^-1,   x^+ = m + K (z - z^),   P^+ = P - K S K^T,
+
+    over the samples the gate lets through (:mod:`agv.filters.gate`).
+
+    Returns
+    -------
+    Correction
+    """
+    n = system.state_size
+    weights = points.weights
+    runs, count, _ = points.points.shape
+    sensors = event.sensors
+    angle_rows = tuple(i for i, name in enumerate(sensors) if name in system.angle_sensors)
+    outputs = system.measure(points.points[:, :, :n].reshape(runs * count, n), sensors)
+    predicted, deviations = weighted_moments(
+        outputs.reshape(runs, count, len(sensors)), weights, angle_rows
+    )
+    innovation_cov = _weighted_outer(weights.covariance, deviations, deviations) + np.diag(
+        event.variances
+    )
+    cross = _weighted_outer(weights.covariance, points.offsets, deviations)
+    innovation = values - predicted
+    if angle_rows:
+        innovation[:, angle_rows] = wrap(innovation[:, angle_rows])
+    used, rejected = gate.select(values, innovation, innovation_cov)
+    return correct(
+        points.mean, points.cov, innovation, cross, innovation_cov, event.variances, used, rejected
     )
 
 
@@ -183,69 +280,3 @@ def weighted_moments(
 def _weighted_outer(weights: NDArray, left: NDArray, right: NDArray) -> NDArray:
     """``sum_i W_i a_i b_i^T`` of every run, shape (R, da, db)."""
     return np.swapaxes(left * weights[None, :, None], 1, 2) @ right
-
-
-def _predict(
-    problem: Problem,
-    weights: UnscentedWeights,
-    sigma_points,
-    mean: NDArray,
-    cov: NDArray,
-    event: Event,
-) -> Prediction:
-    system = problem.system
-    n = system.state_size
-    runs, size = mean.shape
-    points, offsets = sigma_points(mean, cov)
-    count = points.shape[1]
-    x = points[:, :, :n].reshape(runs * count, n)
-    w = points[:, :, n:].reshape(runs * count, size - n)
-    for duration, nominal in event.pieces:
-        x = system.flow(x, nominal + w, duration)
-    x = x.reshape(runs, count, n)
-    if event.fresh_noise:
-        x_mean, x_dev = weighted_moments(x, weights, system.angle_states)
-        predicted = np.zeros_like(mean)
-        predicted[:, :n] = x_mean
-        deviations = np.zeros_like(points)
-        deviations[:, :, :n] = x_dev
-        predicted_cov = _weighted_outer(weights.covariance, deviations, deviations)
-        predicted_cov[:, n:, n:] = problem.Q
-    else:
-        propagated = np.concatenate([x, points[:, :, n:]], axis=2)
-        predicted, deviations = weighted_moments(propagated, weights, system.angle_states)
-        predicted_cov = _weighted_outer(weights.covariance, deviations, deviations)
-    cross = _weighted_outer(weights.covariance, offsets, deviations)
-    return Prediction(predicted, symmetrize(predicted_cov), cross, None)
-
-
-def _update(
-    problem: Problem,
-    weights: UnscentedWeights,
-    sigma_points,
-    mean: NDArray,
-    cov: NDArray,
-    event: Event,
-    values: NDArray,
-    decide: Decide,
-) -> Correction:
-    system = problem.system
-    n = system.state_size
-    runs = mean.shape[0]
-    sensors = event.sensors
-    angle_rows = tuple(i for i, name in enumerate(sensors) if name in system.angle_sensors)
-    points, offsets = sigma_points(mean, cov)
-    count = points.shape[1]
-    outputs = system.measure(points[:, :, :n].reshape(runs * count, n), sensors)
-    predicted, deviations = weighted_moments(
-        outputs.reshape(runs, count, len(sensors)), weights, angle_rows
-    )
-    innovation_cov = _weighted_outer(weights.covariance, deviations, deviations) + np.diag(
-        event.variances
-    )
-    cross = _weighted_outer(weights.covariance, offsets, deviations)
-    innovation = values - predicted
-    if angle_rows:
-        innovation[:, angle_rows] = wrap(innovation[:, angle_rows])
-    used, rejected = decide(values, innovation, innovation_cov)
-    return correct(mean, cov, innovation, cross, innovation_cov, event.variances, used, rejected)
