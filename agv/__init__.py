@@ -13,22 +13,25 @@ from typing import Any
 __version__ = "0.1.0"
 
 _MODULES = (
-    "analysis",
     "bound",
     "codegen",
-    "evaluation",
-    "experiments",
     "export",
+    "faults",
     "filters",
     "measurements",
+    "metrics",
     "model",
+    "montecarlo",
+    "motion",
     "observability",
     "params",
     "plotting",
+    "robustness",
     "scenario",
     "simulation",
     "symbolic",
     "unscented",
+    "variations",
 )
 _NAMES = {
     "VehicleParams": "params",

@@ -8,6 +8,11 @@ that the timing stays visible, and the filters skip it on purpose.
 Equal instants are recognised by exact float equality, so the times of different sensors
 must be built the same way; :func:`agv.scenario.multiples` does that.
 
+The sensors are named by any non-empty strings: the AGV's (:data:`agv.model.SENSOR_NAMES`)
+or another model's. Whether a name is one a scenario has is checked where the samples are
+used, by the filters' timeline (:func:`agv.filters.build_timeline`); the AGV's names come
+first, in their order, wherever the stream orders its sensors.
+
 A batch
 -------
 Many runs of one scenario share their sample times and sensors and differ only in the
@@ -18,7 +23,7 @@ as they take one run, and return results with the same leading axis.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,7 +46,8 @@ class Measurements:
     times : array_like, shape (n,)
         Sample times, s; finite and non-decreasing.
     sensors : array_like of str, shape (n,)
-        Which sensor each sample comes from, names from :data:`agv.model.SENSOR_NAMES`.
+        Which sensor each sample comes from: non-empty names (for the AGV, from
+        :data:`agv.model.SENSOR_NAMES`).
     values : array_like, shape (n,) or (runs, n)
         Sampled values; ``NaN`` marks a missing sample, which the filters skip. A leading
         axis makes a batch of runs that share the times and sensors.
@@ -51,7 +57,7 @@ class Measurements:
     ValueError
         If ``times`` and ``sensors`` are not 1-D of one length, ``values`` does not end in
         that length (or has more than two axes), a time is not finite, the times
-        decrease, a sensor name is unknown, or a value is infinite.
+        decrease, a sensor name is empty, or a value is infinite.
     """
 
     times: NDArray[np.float64]
@@ -76,9 +82,8 @@ class Measurements:
             raise ValueError("times must be finite")
         if np.any(np.diff(times) < 0):
             raise ValueError("times must be sorted (non-decreasing)")
-        unknown = sorted(set(sensors.tolist()) - set(SENSOR_NAMES))
-        if unknown:
-            raise ValueError(f"sensors must be in {SENSOR_NAMES}, got {unknown}")
+        if sensors.size and np.any(np.char.str_len(sensors) == 0):
+            raise ValueError("sensors must be non-empty names")
         if np.any(np.isinf(values)):
             raise ValueError("values must be finite or NaN (missing)")
         object.__setattr__(self, "times", _frozen(times))
@@ -98,10 +103,11 @@ class Measurements:
         Returns
         -------
         Measurements
-            Sorted by time; records at the same time are ordered as
-            :data:`agv.model.SENSOR_NAMES`, and each sensor's own order is kept.
+            Sorted by time; records at the same time are ordered by sensor, the AGV's in the
+            order of :data:`agv.model.SENSOR_NAMES`, then any other in the order of
+            ``samples``; each sensor's own order is kept.
         """
-        names = sorted(samples, key=_canonical_rank)
+        names = _ordered(samples)
         times, sensors, values = [], [], []
         for name in names:
             t, v = (np.atleast_1d(np.asarray(a, dtype=float)) for a in samples[name])
@@ -159,18 +165,25 @@ class Measurements:
 
     @property
     def sensor_names(self) -> tuple[str, ...]:
-        """The sensors present, in the order of :data:`agv.model.SENSOR_NAMES`."""
-        present = set(self.sensors.tolist())
-        return tuple(name for name in SENSOR_NAMES if name in present)
+        """The sensors present: the AGV's in the order of :data:`agv.model.SENSOR_NAMES`,
+        then any other in the order of its first sample."""
+        return _ordered(dict.fromkeys(self.sensors.tolist()))
 
     def of(self, sensor: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Times and values of one sensor's samples (empty arrays if it has none).
+        """Times and values of one sensor's samples.
 
         The values keep a batch's leading runs axis.
+
+        Raises
+        ------
+        ValueError
+            If the stream has no sample of ``sensor``.
         """
-        if sensor not in SENSOR_NAMES:
-            raise ValueError(f"sensor must be in {SENSOR_NAMES}, got {sensor!r}")
         mask = self.sensors == sensor
+        if not mask.any():
+            raise ValueError(
+                f"sensor {sensor!r} has no samples here; the stream has {self.sensor_names}"
+            )
         return _frozen(self.times[mask]), _frozen(self.values[..., mask])
 
     def groups(self) -> Iterator[tuple[float, tuple[str, ...], NDArray[np.float64]]]:
@@ -202,7 +215,17 @@ class Measurements:
         return _frozen(np.unique(self.times))
 
 
-def _canonical_rank(name: str) -> int:
-    if name not in SENSOR_NAMES:
-        raise ValueError(f"samples keys must be in {SENSOR_NAMES}, got {name!r}")
-    return SENSOR_NAMES.index(name)
+def _ordered(names: Iterable[str]) -> tuple[str, ...]:
+    """``names`` with the AGV's first, in their order, then the others as they come.
+
+    Raises
+    ------
+    ValueError
+        If a name is not a non-empty string.
+    """
+    names = list(names)
+    for name in names:
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"samples keys must be non-empty sensor names, got {name!r}")
+    ours = [name for name in SENSOR_NAMES if name in names]
+    return (*ours, *(name for name in names if name not in SENSOR_NAMES))

@@ -101,7 +101,8 @@ class Sensor:
 
 @dataclass(frozen=True, eq=False)
 class InputProfile:
-    """Piecewise-constant nominal inputs ``(tau_phi, tau_psi)`` with exact edges.
+    """Piecewise-constant nominal inputs with exact edges: the AGV's ``(tau_phi, tau_psi)``,
+    or any ``m`` inputs of another model.
 
     The value ``values[i]`` holds on ``[breakpoints[i], breakpoints[i + 1])`` and the last
     one from ``breakpoints[-1]`` on. The edges need not lie on any sampling grid: the
@@ -111,8 +112,8 @@ class InputProfile:
     ----------
     breakpoints : array_like, shape (n,)
         Strictly increasing times, s, starting at 0.
-    values : array_like, shape (n, 2)
-        Torques ``(tau_phi, tau_psi)``, N m, from each breakpoint on.
+    values : array_like, shape (n, m)
+        The inputs from each breakpoint on (for the AGV the torques, N m), ``m >= 1``.
 
     Raises
     ------
@@ -133,9 +134,17 @@ class InputProfile:
             raise ValueError(f"breakpoints must start at 0, got {breakpoints[0]}")
         if np.any(np.diff(breakpoints) <= 0):
             raise ValueError("breakpoints must be strictly increasing")
-        values = _frozen_array(self.values, "values", (breakpoints.size, 2))
+        shape = np.shape(self.values)
+        if len(shape) != 2 or shape[1] < 1:
+            raise ValueError(f"values must have shape ({breakpoints.size}, m), got {shape}")
+        values = _frozen_array(self.values, "values", (breakpoints.size, shape[1]))
         object.__setattr__(self, "breakpoints", breakpoints)
         object.__setattr__(self, "values", values)
+
+    @property
+    def size(self) -> int:
+        """``m``, the number of inputs."""
+        return self.values.shape[1]
 
     @classmethod
     def pulses(
@@ -170,7 +179,7 @@ class InputProfile:
         return self.breakpoints[self.breakpoints <= duration]
 
     def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
-        """Nominal inputs at time(s) ``t`` (>= 0), shape ``(*t.shape, 2)``."""
+        """Nominal inputs at time(s) ``t`` (>= 0), shape ``(*t.shape, m)``."""
         t = np.asarray(t, dtype=float)
         if np.any(t < 0) or not np.all(np.isfinite(t)):
             raise ValueError("t must be finite and non-negative")
@@ -202,9 +211,10 @@ class Scenario:
         Length of the run, s; a whole number of filter steps :attr:`dt`.
     inputs : InputProfile
         Nominal torques.
-    input_noise_cov : array_like, shape (2, 2)
-        Covariance of the white noise added to the torques, held over each filter step,
-        N^2 m^2; symmetric positive semi-definite (zero for no noise).
+    input_noise_cov : array_like, shape (m, m)
+        Covariance of the white noise added to the inputs (for the AGV the two torques,
+        N^2 m^2), held over each filter step; symmetric positive semi-definite (zero for
+        no noise).
     sensors : tuple of Sensor
         The sensors, each name at most once.
     x0 : array_like, shape (6,)
@@ -238,7 +248,9 @@ class Scenario:
         if not isinstance(self.inputs, InputProfile):
             raise TypeError("inputs must be an InputProfile")
         object.__setattr__(self, "sensors", _sensors(self.sensors))
-        object.__setattr__(self, "input_noise_cov", _covariance(self.input_noise_cov))
+        object.__setattr__(
+            self, "input_noise_cov", _covariance(self.input_noise_cov, self.inputs.size)
+        )
         object.__setattr__(self, "x0", _frozen_array(self.x0, "x0", (6,)))
         object.__setattr__(self, "P0", _initial_covariance(self.P0))
         if not isinstance(self.params, VehicleParams):
@@ -288,8 +300,8 @@ def _sensors(sensors: object) -> tuple[Sensor, ...]:
     return tuple(sensors)
 
 
-def _covariance(value: ArrayLike) -> NDArray[np.float64]:
-    matrix = _frozen_array(value, "input_noise_cov", (2, 2))
+def _covariance(value: ArrayLike, inputs: int) -> NDArray[np.float64]:
+    matrix = _frozen_array(value, "input_noise_cov", (inputs, inputs))
     _check_symmetric(matrix, "input_noise_cov")
     scale = max(float(np.max(np.abs(matrix))), np.finfo(float).tiny)
     if np.min(np.linalg.eigvalsh(matrix)) < -1e-12 * scale:

@@ -528,7 +528,9 @@ class _NoiseModel:
         held over each step, ``x0 + chol(P0) n``, and each sensor's noise."""
         children = _seed_sequence(seed).spawn(_STREAM_FIRST_SENSOR + len(model.SENSOR_NAMES))
         streams = [np.random.default_rng(child) for child in children]
-        noise = streams[_STREAM_INPUT_NOISE].standard_normal((self.n_steps, 2))
+        noise = streams[_STREAM_INPUT_NOISE].standard_normal(
+            (self.n_steps, self.input_root.shape[0])
+        )
         draw = streams[_STREAM_INITIAL_ESTIMATE].standard_normal(self.x0.size)
         sensor_noise = {}
         for name, std, size in self.sensors:

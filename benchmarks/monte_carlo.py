@@ -1,6 +1,6 @@
 """Monte Carlo speed: 1000 runs of truth, EKF, RTS and UKF, ours beside a filterpy user's loop.
 
-Ours is one call, :func:`agv.evaluation.monte_carlo`: the runs are simulated and filtered
+Ours is one call, :func:`agv.montecarlo.monte_carlo`: the runs are simulated and filtered
 as batches (one stacked ``solve_ivp`` per piece for the truth, the filters vectorised over
 runs), in chunks spread over worker processes. A filterpy user would loop over the runs:
 ``solve_ivp`` per run (:func:`agv.simulate`), filterpy's ``ExtendedKalmanFilter`` given
@@ -27,14 +27,14 @@ import peers
 from filterpy.kalman import rts_smoother
 
 import agv
-from agv import evaluation
+from agv import montecarlo
 from agv.filters import build_timeline
 
 PLAIN = {"method": "rk4", "timing": "exact", "components": 1, "gate": None}
 CONFIGURATIONS = {
-    "EKF": evaluation.Configuration("ekf", PLAIN),
-    "RTS": evaluation.Configuration("ekf", PLAIN, smooth=True),
-    "UKF": evaluation.Configuration("ukf", PLAIN),
+    "EKF": montecarlo.Configuration("ekf", PLAIN),
+    "RTS": montecarlo.Configuration("ekf", PLAIN, smooth=True),
+    "UKF": montecarlo.Configuration("ukf", PLAIN),
 }
 
 
@@ -64,12 +64,12 @@ def main() -> None:
     scenario = agv.case_study()
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     # Warm up: code generation (kept on disk for the workers) and first calls.
-    evaluation.monte_carlo(scenario, CONFIGURATIONS, 2, 0, chunk=2, progress=False)
+    montecarlo.monte_carlo(scenario, CONFIGURATIONS, 2, 0, chunk=2, progress=False)
     filterpy_run(scenario, 0)
 
     wall, cpu = time.perf_counter(), time.process_time()
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
-    result = evaluation.monte_carlo(
+    result = montecarlo.monte_carlo(
         scenario, CONFIGURATIONS, args.runs, args.seed, chunk=args.chunk,
         workers=args.workers, progress=False,
     )  # fmt: skip

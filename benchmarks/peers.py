@@ -38,7 +38,7 @@ from agv.filters.timeline import Timeline
 from agv.params import VehicleParams
 
 #: Indices of the angle states (theta, psi) and the sensors that measure an angle.
-ANGLE_STATES = (2, 3)
+ANGLE_STATES = model.ANGLE_STATES
 ANGLE_SENSORS = frozenset({"psi"})
 STATE_SIZE = 6
 NOISE_SIZE = 2

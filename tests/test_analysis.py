@@ -1,9 +1,9 @@
-"""Tests of agv.analysis: crossings, reversals, the summary and the closed-form straight line."""
+"""Tests of agv.motion: crossings, reversals, the summary and the closed-form straight line."""
 
 import numpy as np
 import pytest
 
-from agv import analysis
+from agv import motion
 from agv.params import VehicleParams
 from agv.scenario import InputProfile, case_study, validation_cases
 from agv.simulation import simulate
@@ -22,22 +22,22 @@ def runs():
 
 def test_crossings_of_a_sine_are_its_roots():
     t = np.linspace(0.1, 10.0, 2001)
-    crossings = analysis.crossing_times(t, np.sin(t))
+    crossings = motion.crossing_times(t, np.sin(t))
     np.testing.assert_allclose(crossings, np.pi * np.arange(1, 4), atol=1e-5)
 
 
 def test_crossings_of_a_level_and_in_both_directions():
     t = np.arange(5.0)
     signal = np.array([0.0, 2.0, 4.0, 2.0, 0.0])
-    np.testing.assert_allclose(analysis.crossing_times(t, signal, level=3.0), [1.5, 2.5])
+    np.testing.assert_allclose(motion.crossing_times(t, signal, level=3.0), [1.5, 2.5])
 
 
 def test_samples_on_the_level():
     t = np.arange(7.0)
     # starts on the level (no crossing), crosses through a run of zeros at t=2, touches at t=5
     signal = np.array([0.0, 1.0, 0.0, 0.0, -1.0, 0.0, -2.0])
-    np.testing.assert_array_equal(analysis.crossing_times(t, signal), [2.0])
-    assert analysis.crossing_times(t, np.zeros(7)).size == 0
+    np.testing.assert_array_equal(motion.crossing_times(t, signal), [2.0])
+    assert motion.crossing_times(t, np.zeros(7)).size == 0
 
 
 @pytest.mark.parametrize(
@@ -50,24 +50,24 @@ def test_samples_on_the_level():
 )
 def test_bad_crossing_input(t, signal):
     with pytest.raises(ValueError):
-        analysis.crossing_times(t, signal)
+        motion.crossing_times(t, signal)
 
 
 def test_reversal_times_from_arrays_and_argument_checks(runs):
     run = runs["steer"]
     np.testing.assert_array_equal(
-        analysis.reversal_times(run), analysis.reversal_times(run.t, run.speed)
+        motion.reversal_times(run), motion.reversal_times(run.t, run.speed)
     )
     with pytest.raises(ValueError, match="speed"):
-        analysis.reversal_times(run, run.speed)
+        motion.reversal_times(run, run.speed)
     with pytest.raises(ValueError, match="speed"):
-        analysis.reversal_times(run.t)
+        motion.reversal_times(run.t)
 
 
 def test_straight_run_never_reverses(runs):
     run = runs["straight"]
-    assert analysis.first_reversal(run) is None
-    summary = analysis.summarize(run)
+    assert motion.first_reversal(run) is None
+    summary = motion.summarize(run)
     assert summary.reversals == 0
     assert summary.psi_quarter_turn is None
     assert not summary.phi_dot_reverses
@@ -78,7 +78,7 @@ def test_straight_run_never_reverses(runs):
 def test_steer_reverses_by_the_steering_running_away(runs):
     """The case-2 reversal: psi passes pi/2 while the wheel keeps spinning forward."""
     run = runs["steer"]
-    summary = analysis.summarize(run)
+    summary = motion.summarize(run)
     assert summary.first_reversal is not None
     assert 1.84 < summary.first_reversal < run.t[-1]
     # cos(psi) changes sign exactly when |psi| passes pi/2 (phi_dot > 0 after the start)
@@ -91,7 +91,7 @@ def test_steer_reverses_by_the_steering_running_away(runs):
 
 def test_reverse_torque_drives_backwards_without_reversing(runs):
     run = runs["steer-reverse-torque"]
-    summary = analysis.summarize(run)
+    summary = motion.summarize(run)
     assert summary.first_reversal is None
     assert summary.top_speed < 0
     assert summary.psi_max < np.pi / 2
@@ -99,10 +99,10 @@ def test_reverse_torque_drives_backwards_without_reversing(runs):
 
 def test_case_study_reversal_matches_its_speed(runs):
     run = runs["case-study"]
-    reversal = analysis.first_reversal(run)
+    reversal = motion.first_reversal(run)
     k = np.searchsorted(run.t, reversal)
     assert run.speed[k - 1] > 0 > run.speed[k]
-    time, speed = analysis.top_speed(run)
+    time, speed = motion.top_speed(run)
     assert abs(speed) == pytest.approx(np.abs(run.speed).max())
     assert run.speed[np.searchsorted(run.t, time)] == speed
 
@@ -111,7 +111,7 @@ def test_case_study_reversal_matches_its_speed(runs):
 def test_straight_line_motion_solves_the_drive_equation(tau_phi):
     params = VehicleParams(wheel_inertia="disc")
     t = np.linspace(0.0, 5.0, 11)
-    x, phi_dot = analysis.straight_line_motion(t, tau_phi, params)
+    x, phi_dot = motion.straight_line_motion(t, tau_phi, params)
     np.testing.assert_allclose(np.gradient(x, t, edge_order=2), params.rp * phi_dot, atol=1e-12)
     phi_ddot = np.gradient(phi_dot, t)
     np.testing.assert_allclose((params.a * params.rp**2 + params.Ipy) * phi_ddot, tau_phi)
@@ -120,7 +120,7 @@ def test_straight_line_motion_solves_the_drive_equation(tau_phi):
 
 def test_simulator_matches_the_straight_line(runs):
     run = runs["straight"]
-    x, phi_dot = analysis.straight_line_motion(run.t, 10.0)
+    x, phi_dot = motion.straight_line_motion(run.t, 10.0)
     np.testing.assert_allclose(run.x[:, 0], x, rtol=0, atol=1e-7)
     np.testing.assert_allclose(run.x[:, 5], phi_dot, rtol=0, atol=1e-8)
     np.testing.assert_array_equal(run.x[:, 1:5], 0.0)
@@ -130,10 +130,10 @@ def test_input_impulse_of_pulses():
     inputs = InputProfile.pulses(2.0, ((1.0, 3.0, 0.5), (2.0, 4.0, -1.0)))
     t = np.array([0.0, 1.0, 2.5, 3.5, 10.0])
     expected_psi = [0.0, 0.0, 0.75 - 0.5, 1.0 - 1.5, 1.0 - 2.0]
-    np.testing.assert_allclose(analysis.input_impulse(inputs, t), np.c_[2.0 * t, expected_psi])
-    assert analysis.input_impulse(inputs, 2.5).shape == (2,)
+    np.testing.assert_allclose(motion.input_impulse(inputs, t), np.c_[2.0 * t, expected_psi])
+    assert motion.input_impulse(inputs, 2.5).shape == (2,)
     with pytest.raises(ValueError):
-        analysis.input_impulse(inputs, -1.0)
+        motion.input_impulse(inputs, -1.0)
 
 
 @pytest.mark.parametrize("variant", ["derived", "report"])
@@ -142,6 +142,6 @@ def test_wheel_yaw_rate_is_the_steering_impulse(case, variant):
     """The first integral of the steering equation, along the simulated truth."""
     scenario = validation_cases()[case]
     run = simulate(scenario, 0, variant=variant)
-    expected = analysis.input_impulse(scenario.inputs, run.t)[:, 1] / scenario.params.Ipz
-    np.testing.assert_allclose(analysis.wheel_yaw_rate(run), expected, rtol=0, atol=1e-7)
+    expected = motion.input_impulse(scenario.inputs, run.t)[:, 1] / scenario.params.Ipz
+    np.testing.assert_allclose(motion.wheel_yaw_rate(run), expected, rtol=0, atol=1e-7)
     assert np.ptp(expected) > 0.2

@@ -1,11 +1,11 @@
-"""Tests of the filter's model in agv.analysis: local errors, the noise's one-step spread."""
+"""Tests of the filter's model in agv.motion: local errors, the noise's one-step spread."""
 
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from agv import analysis, experiments, model
+from agv import model, motion, variations
 from agv.scenario import Sensor, case_study, report_sensors
 from agv.simulation import simulate
 
@@ -16,7 +16,7 @@ def _short_case(period=0.05, noise=True):
         Sensor(s.name, period, s.variance) if s.name == "x" else s for s in report_sensors()
     )
     case = replace(case_study(), duration=3.0, sensors=sensors)
-    return case if noise else experiments.without_input_noise(case)
+    return case if noise else variations.without_input_noise(case)
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def run():
 
 
 def test_pieces_and_held_input_agree_except_where_an_edge_cuts_the_step(run):
-    errors = analysis.local_errors(run, "rk4")
+    errors = motion.local_errors(run, "rk4")
     np.testing.assert_array_equal(errors.t[errors.cut], [0.55, 1.8])  # 0.58 s and 1.84 s
     np.testing.assert_allclose(errors.held[~errors.cut], errors.pieces[~errors.cut], atol=1e-15)
     # With the step split at the edges RK4 is accurate; holding the input is not.
@@ -37,7 +37,7 @@ def test_held_input_error_is_the_missed_steering_impulse_over_ipz(run):
     # Ipz (theta_dot + psi_dot) changes by the steering impulse alone, so the error of the
     # held input in the wheel's yaw rate is the impulse the held pulse misses, over Ipz.
     params = run.scenario.params
-    errors = analysis.local_errors(run, "rk4")
+    errors = motion.local_errors(run, "rk4")
     k = np.flatnonzero(errors.cut)
     held_state = run.x[k + 1] + errors.held[k]
     rate = model.continuous_dynamics(held_state, np.zeros(2), params)[:, 2] + held_state[:, 4]
@@ -54,7 +54,7 @@ def test_local_errors_shrink_at_each_methods_order():
     for period in (0.05, 0.025):
         run = simulate(_short_case(period, noise=False), 0)
         for method in ("euler", "rk4"):
-            errors = analysis.local_errors(run, method)
+            errors = motion.local_errors(run, method)
             late = (errors.t >= 2.0) & ~errors.cut
             medians[method, period] = np.median(np.abs(errors.held[late, 5]))
     assert np.log2(medians["euler", 0.05] / medians["euler", 0.025]) == pytest.approx(2, abs=0.3)
@@ -63,8 +63,8 @@ def test_local_errors_shrink_at_each_methods_order():
 
 def test_noise_spread_matches_the_spread_of_exactly_integrated_draws(run):
     k = 40  # t = 2 s, after the pulse
-    spread = analysis.noise_spread(run)[k]
-    w, x_next = analysis.one_step_cloud(run.scenario, run.x[k], run.u_nominal[k], 4000, 11)
+    spread = motion.noise_spread(run)[k]
+    w, x_next = motion.one_step_cloud(run.scenario, run.x[k], run.u_nominal[k], 4000, 11)
     assert w.shape == (4000, 2) and x_next.shape == (4000, 6)
     np.testing.assert_allclose(x_next.std(axis=0, ddof=1), spread, rtol=0.06)
     # The mean is the noise-free step, to within the draws' standard error.
@@ -72,12 +72,12 @@ def test_noise_spread_matches_the_spread_of_exactly_integrated_draws(run):
         run.x[k], run.u_nominal[k], np.zeros(2), run.scenario.dt, method="rk4"
     )
     assert np.all(np.abs(x_next.mean(axis=0) - noise_free) < 4 * spread / np.sqrt(4000))
-    again = analysis.one_step_cloud(run.scenario, run.x[k], run.u_nominal[k], 4000, 11)[1]
+    again = motion.one_step_cloud(run.scenario, run.x[k], run.u_nominal[k], 4000, 11)[1]
     np.testing.assert_array_equal(again, x_next)
 
 
 def test_eulers_step_spreads_the_noise_only_into_the_rates(run):
-    euler, rk4 = analysis.noise_spread(run, "euler"), analysis.noise_spread(run, "rk4")
+    euler, rk4 = motion.noise_spread(run, "euler"), motion.noise_spread(run, "rk4")
     assert np.all(euler[:, :4] == 0) and np.all(euler[:, 4:] > 0)
     assert np.all(rk4[10:, 3] > 0)  # RK4: the steering angle feels the noise within the step
     np.testing.assert_allclose(euler[:, 4:], rk4[:, 4:], rtol=0.2)
@@ -85,8 +85,8 @@ def test_eulers_step_spreads_the_noise_only_into_the_rates(run):
 
 def test_energy_balance_separates_the_two_sets_of_equations():
     case = replace(case_study(), duration=8.0)
-    derived = analysis.energy_balance(simulate(case, 0))
-    printed = analysis.energy_balance(simulate(case, 0, variant="report"))
+    derived = motion.energy_balance(simulate(case, 0))
+    printed = motion.energy_balance(simulate(case, 0, variant="report"))
     assert derived.largest_relative < 1e-12 and derived.final_relative < 1e-12
     assert printed.largest_relative > 1e-3
     assert derived.gained[0] == 0 and derived.work[0] == 0

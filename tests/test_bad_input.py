@@ -97,6 +97,10 @@ def test_measurements_the_scenario_does_not_describe_are_named(scenario, batch, 
     )
     with pytest.raises(ValueError, match="d_a"):
         estimator(run.measurements, without_range, run.x0_estimate)
+    # A sensor no scenario of the AGV has: the stream may name it, the filters refuse it.
+    gps = Measurements([0.0, 0.1], ["x", "gps"], [0.0, 1.0])
+    with pytest.raises(ValueError, match="gps"):
+        estimator(gps, scenario, run.x0_estimate)
 
 
 @pytest.mark.parametrize(
@@ -105,7 +109,7 @@ def test_measurements_the_scenario_does_not_describe_are_named(scenario, batch, 
         ([0.0, np.nan], ["x", "x"], [0.0, 1.0], "times"),
         ([0.0, np.inf], ["x", "x"], [0.0, 1.0], "times"),
         ([0.1, 0.0], ["x", "x"], [0.0, 1.0], "times"),
-        ([0.0, 0.1], ["x", "gps"], [0.0, 1.0], "sensors"),
+        ([0.0, 0.1], ["x", ""], [0.0, 1.0], "sensors"),
         ([0.0, 0.1], ["x", "x"], [0.0, -np.inf], "values"),
         ([0.0, 0.1], ["x", "x"], np.zeros((2, 2, 2)), "values"),
         ([0.0, 0.1], ["x", "x"], np.zeros((2, 3)), "same length"),

@@ -37,7 +37,7 @@ def test_the_bound_lies_below_every_filters_mean_squared_error_on_prior_truths()
     most, one time in a thousand)."""
     from scipy.stats import chi2
 
-    from agv import evaluation
+    from agv import metrics
     from agv.scenario import case_study
     from agv.simulation import simulate_many
 
@@ -48,7 +48,7 @@ def test_the_bound_lies_below_every_filters_mean_squared_error_on_prior_truths()
     plain = {"components": 1, "gate": None}
     for estimator in (filters.ekf, filters.ukf):
         result = estimator(truths.measurements, scenario, truths.x0_estimate, store="grid", **plain)
-        mse = evaluation.rmse(evaluation.errors(result.x, truths.x), axis=0) ** 2
+        mse = metrics.rmse(metrics.errors(result.x, truths.x), axis=0) ** 2
         assert np.all(mse >= floor), estimator.__name__
     covariance = posterior_crb(truths, average="covariance")
     np.testing.assert_allclose(bound.with_average("covariance").cov, covariance.cov, rtol=1e-12)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from agv import evaluation
+from agv import metrics, montecarlo
 
 
 def test_angle_errors_are_taken_on_the_circle():
@@ -11,7 +11,7 @@ def test_angle_errors_are_taken_on_the_circle():
     estimate = np.zeros((3, 6))
     estimate[:, 2] = [2 * np.pi + 0.1, -2 * np.pi - 0.2, np.pi - 0.05]
     estimate[:, 0] = 2 * np.pi  # not an angle: kept
-    error = evaluation.errors(estimate, truth)
+    error = metrics.errors(estimate, truth)
     np.testing.assert_allclose(error[:, 2], [0.1, -0.2, np.pi - 0.05], atol=1e-12)
     np.testing.assert_allclose(error[:, 0], 2 * np.pi)
 
@@ -22,9 +22,9 @@ def test_nees_of_a_diagonal_covariance_is_a_sum_of_squares_over_variances():
     variances = rng.uniform(0.1, 2.0, size=(4, 5, 6))
     cov = variances[..., None] * np.eye(6)
     expected = np.sum(error**2 / variances, axis=-1)
-    np.testing.assert_allclose(evaluation.nees(error, cov), expected, rtol=1e-12)
+    np.testing.assert_allclose(metrics.nees(error, cov), expected, rtol=1e-12)
     np.testing.assert_allclose(
-        evaluation.normalised_errors(error, cov).sum(axis=-1), expected, rtol=1e-12
+        metrics.normalised_errors(error, cov).sum(axis=-1), expected, rtol=1e-12
     )
 
 
@@ -33,18 +33,18 @@ def test_nees_of_consistent_gaussian_errors_averages_to_the_dimension():
     root = rng.normal(size=(6, 6))
     cov = root @ root.T + np.eye(6)
     error = rng.multivariate_normal(np.zeros(6), cov, size=20000)[None]
-    values = evaluation.nees(error, np.broadcast_to(cov, (1, 20000, 6, 6)))
+    values = metrics.nees(error, np.broadcast_to(cov, (1, 20000, 6, 6)))
     assert abs(values.mean() - 6) < 0.1
 
 
 def test_chi2_band_matches_the_tables():
     # chi-square with 6 dof: 2.5% and 97.5% quantiles 1.237 and 14.449 (standard tables).
-    np.testing.assert_allclose(evaluation.chi2_band(6, 1), [1.2373, 14.4494], atol=1e-4)
+    np.testing.assert_allclose(metrics.chi2_band(6, 1), [1.2373, 14.4494], atol=1e-4)
     # The average of N runs narrows around the dof.
-    lower, upper = evaluation.chi2_band(6, 500)
+    lower, upper = metrics.chi2_band(6, 500)
     assert 5.2 < lower < 6 < upper < 6.8
     with pytest.raises(ValueError, match="probability"):
-        evaluation.chi2_band(6, 10, probability=1.5)
+        metrics.chi2_band(6, 10, probability=1.5)
 
 
 def test_settling_time_is_when_the_error_stays_inside():
@@ -53,18 +53,18 @@ def test_settling_time_is_when_the_error_stays_inside():
     error[:4, 0] = 1.0  # outside up to t = 3
     error[7, 1] = -1.0  # outside once at t = 7
     error[10, 2] = 1.0  # outside at the end
-    settled = evaluation.settling_time(t, error, np.full(6, 0.5))
+    settled = metrics.settling_time(t, error, np.full(6, 0.5))
     assert settled[0] == 4.0 and settled[1] == 8.0 and np.isnan(settled[2])
     assert settled[3] == 0.0
 
 
 def test_mismatched_shapes_are_refused():
     with pytest.raises(ValueError, match="grid"):
-        evaluation.errors(np.zeros((5, 6)), np.zeros((4, 6)))
+        metrics.errors(np.zeros((5, 6)), np.zeros((4, 6)))
     with pytest.raises(ValueError, match="estimate"):
-        evaluation.errors(np.zeros((5, 5)), np.zeros((5, 6)))
+        metrics.errors(np.zeros((5, 5)), np.zeros((5, 6)))
     with pytest.raises(ValueError, match="cov"):
-        evaluation.nees(np.zeros((5, 6)), np.zeros((5, 5, 5)))
+        metrics.nees(np.zeros((5, 6)), np.zeros((5, 5, 5)))
 
 
 PLAIN = {"method": "rk4", "timing": "exact", "components": 1, "gate": None}
@@ -83,12 +83,12 @@ def test_monte_carlo_does_not_depend_on_chunks_or_workers():
 
     scenario = _short_scenario()
     configurations = {
-        "EKF": evaluation.Configuration("ekf", PLAIN),
-        "RTS": evaluation.Configuration("ekf", PLAIN, smooth=True),
-        "UKF": evaluation.Configuration("ukf", PLAIN),
+        "EKF": montecarlo.Configuration("ekf", PLAIN),
+        "RTS": montecarlo.Configuration("ekf", PLAIN, smooth=True),
+        "UKF": montecarlo.Configuration("ukf", PLAIN),
     }
-    one = evaluation.monte_carlo(scenario, configurations, 6, 5, chunk=6, progress=False)
-    split = evaluation.monte_carlo(
+    one = montecarlo.monte_carlo(scenario, configurations, 6, 5, chunk=6, progress=False)
+    split = montecarlo.monte_carlo(
         scenario, configurations, 6, 5, chunk=2, workers=2, progress=False
     )
     for name in configurations:
@@ -99,13 +99,11 @@ def test_monte_carlo_does_not_depend_on_chunks_or_workers():
     from agv import filters
 
     direct = filters.ekf(batch.measurements, scenario, batch.x0_estimate, **PLAIN)
-    np.testing.assert_allclose(one.errors["EKF"], evaluation.errors(direct.x, batch.x), atol=1e-14)
+    np.testing.assert_allclose(one.errors["EKF"], metrics.errors(direct.x, batch.x), atol=1e-14)
     smoothed = filters.rts(direct)
-    np.testing.assert_allclose(
-        one.errors["RTS"], evaluation.errors(smoothed.x, batch.x), atol=1e-14
-    )
+    np.testing.assert_allclose(one.errors["RTS"], metrics.errors(smoothed.x, batch.x), atol=1e-14)
     assert one.nis["RTS"] is None and one.nis["EKF"].shape == direct.events.nis.shape
-    np.testing.assert_allclose(one.nees_band(), evaluation.chi2_band(6, 6))
+    np.testing.assert_allclose(one.nees_band(), metrics.chi2_band(6, 6))
     band = one.rmse_band("EKF")
     assert np.all(band[..., 0] <= one.rmse("EKF")) and np.all(one.rmse("EKF") <= band[..., 1])
     assert 0.0 <= one.nis_inside("EKF") <= 1.0 and 0.0 <= one.nees_inside("UKF", 1.0) <= 1.0
@@ -113,14 +111,14 @@ def test_monte_carlo_does_not_depend_on_chunks_or_workers():
 
 def test_monte_carlo_refuses_bad_arguments():
     scenario = _short_scenario()
-    good = {"EKF": evaluation.Configuration("ekf", PLAIN)}
+    good = {"EKF": montecarlo.Configuration("ekf", PLAIN)}
     with pytest.raises(ValueError, match="runs"):
-        evaluation.monte_carlo(scenario, good, 0, 1)
+        montecarlo.monte_carlo(scenario, good, 0, 1)
     with pytest.raises(ValueError, match="configurations"):
-        evaluation.monte_carlo(scenario, {}, 3, 1)
+        montecarlo.monte_carlo(scenario, {}, 3, 1)
     with pytest.raises(TypeError, match="configurations"):
-        evaluation.monte_carlo(scenario, {"EKF": "ekf"}, 3, 1)
+        montecarlo.monte_carlo(scenario, {"EKF": "ekf"}, 3, 1)
     with pytest.raises(ValueError, match="filter"):
-        evaluation.Configuration("pf")
+        montecarlo.Configuration("pf")
     with pytest.raises(ValueError, match="store"):
-        evaluation.Configuration("ekf", {"store": "all"})
+        montecarlo.Configuration("ekf", {"store": "all"})

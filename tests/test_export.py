@@ -258,7 +258,7 @@ def monte_carlo_result():
     """Three short runs of a filter, its smoother and a gated Gaussian-sum UKF: dicts of
     arrays by configuration, None for the smoother's innovations, integer degrees of
     freedom, CPU times, and the scenario with its vehicle."""
-    from agv.evaluation import Configuration, monte_carlo
+    from agv.montecarlo import Configuration, monte_carlo
 
     plain = {"method": "rk4", "timing": "exact", "components": 1, "gate": None}
     configurations = {

@@ -59,7 +59,7 @@ def test_empty_stream_has_no_groups():
         ([0.0, np.nan], ["x", "x"], [1.0, 2.0], "times"),
         ([0.0, 0.1], ["x"], [1.0, 2.0], "same length"),
         ([[0.0, 0.1]], [["x", "x"]], [[1.0, 2.0]], "times"),
-        ([0.0, 0.1], ["x", "y"], [1.0, 2.0], "sensors"),
+        ([0.0, 0.1], ["x", ""], [1.0, 2.0], "sensors"),
         ([0.0, 0.1], ["x", "x"], [1.0, np.inf], "values"),
     ],
 )
@@ -90,11 +90,26 @@ def test_from_samples_sorts_a_shuffled_series_and_round_trips():
     np.testing.assert_array_equal(stream.of("x")[1], [1.0, 2.0, 3.0])
 
 
-def test_from_samples_rejects_unknown_sensor_and_ragged_series():
+def test_from_samples_rejects_unnamed_sensor_and_ragged_series():
     with pytest.raises(ValueError, match="samples"):
-        Measurements.from_samples({"y": ([0.0], [1.0])})
+        Measurements.from_samples({"": ([0.0], [1.0])})
     with pytest.raises(ValueError, match="samples"):
         Measurements.from_samples({"x": ([0.0, 0.1], [1.0])})
+
+
+def test_other_models_sensors_are_kept_after_the_agvs_in_their_own_order():
+    """Any non-empty name is a sensor (a beacon's range, say); whether a scenario has it is
+    the filters' check (tests/test_bad_input.py)."""
+    stream = Measurements.from_samples(
+        {
+            "beacon_12": ([0.0, 0.2], [5.0, 6.0]),
+            "x": ([0.0], [1.0]),
+            "beacon_3": ([0.0, 0.1], [7.0, 8.0]),
+        }
+    )
+    assert stream.sensors.tolist() == ["x", "beacon_12", "beacon_3", "beacon_3", "beacon_12"]
+    assert stream.sensor_names == ("x", "beacon_12", "beacon_3")
+    np.testing.assert_array_equal(stream.of("beacon_12")[1], [5.0, 6.0])
 
 
 def _batch():

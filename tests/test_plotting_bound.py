@@ -8,7 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from agv import plotting
+from agv import metrics, plotting
 
 T = np.linspace(0.0, 3.0, 7)
 
@@ -92,8 +92,8 @@ def test_wrong_sign_fraction_counts_the_runs_far_from_zero_with_the_other_sign()
     truth = np.array([[0.1, 0.1], [-0.2, -0.2], [0.001, 0.3], [0.5, 0.5]])
     estimate = np.array([[-0.1, 0.1], [0.2, -0.1], [-0.001, 0.3], [0.4, 0.5]])
     # At the first time 3 runs are far from 0 and 2 of them have the wrong sign.
-    np.testing.assert_allclose(plotting.wrong_sign_fraction(truth, estimate, 0.01), [2 / 3, 0])
-    assert np.isnan(plotting.wrong_sign_fraction(truth, estimate, 1.0)).all()
+    np.testing.assert_allclose(metrics.wrong_sign_fraction(truth, estimate, 0.01), [2 / 3, 0])
+    assert np.isnan(metrics.wrong_sign_fraction(truth, estimate, 1.0)).all()
     figure = plotting.wrong_sign_figure(
         np.array([0.0, 1.0]), truth, {"GS9-EKF": estimate}, threshold=0.01
     )

@@ -13,7 +13,7 @@ import pytest
 from scipy.stats import chi2
 
 from agv import plotting
-from agv.evaluation import MonteCarlo
+from agv.montecarlo import MonteCarlo
 from agv.scenario import case_study
 
 RUNS, STEPS, UPDATES = 40, 11, 5

@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from agv import analysis, experiments, plotting
+from agv import motion, plotting, variations
 from agv.params import VehicleParams
 from agv.scenario import case_study, validation_cases
 from agv.simulation import simulate
@@ -93,8 +93,8 @@ def test_time_labels_sit_outside_the_chassis_on_the_side_away_from_the_path():
 def test_energy_balance_figure_draws_work_as_markers_over_the_energy():
     t = np.linspace(0.0, 3.0, 61)
     balances = {
-        "derived": analysis.EnergyBalance(t, t**2, t**2),
-        "report": analysis.EnergyBalance(t, t**2, 0.9 * t**2),
+        "derived": motion.EnergyBalance(t, t**2, t**2),
+        "report": motion.EnergyBalance(t, t**2, 0.9 * t**2),
     }
     fig = plotting.energy_balance_figure(balances, marker_every=1.0)
     top, bottom = fig.axes
@@ -120,7 +120,7 @@ def test_mechanism_figure_draws_the_first_cases_wheel_rate(run):
     fig = plotting.mechanism_figure({"one": run}, reversal=1.0)
     rate_ax = fig.axes[2]
     dashed = [line for line in rate_ax.get_lines() if line.get_linestyle() == "--"]
-    np.testing.assert_allclose(dashed[0].get_ydata(), analysis.wheel_yaw_rate(run))
+    np.testing.assert_allclose(dashed[0].get_ydata(), motion.wheel_yaw_rate(run))
     with pytest.raises(ValueError, match="cases"):
         plotting.mechanism_figure({"a": run, "b": run, "c": run}, reversal=1.0)
 
@@ -171,7 +171,7 @@ def test_reversal_and_sweep_figures_draw_their_references(run):
     fig = plotting.reversal_figure(run, reversal=1.2)
     for ax in fig.axes:
         assert any(np.all(np.asarray(line.get_xdata()) == 1.2) for line in ax.get_lines())
-    sweep = experiments.SteeringSweep(
+    sweep = variations.SteeringSweep(
         factors=np.array([0.9, 1.1]),
         t=run.t,
         states=np.stack([run.x, run.x + 1.0]),
@@ -185,8 +185,8 @@ def test_reversal_and_sweep_figures_draw_their_references(run):
 
 
 def test_local_errors_figure_draws_spread_errors_and_the_cut_steps(run):
-    errors = [analysis.local_errors(run, method) for method in ("euler", "rk4")]
-    spread = analysis.noise_spread(run)
+    errors = [motion.local_errors(run, method) for method in ("euler", "rk4")]
+    spread = motion.noise_spread(run)
     fig = plotting.local_errors_figure(errors, spread)
     panels = [ax for ax in fig.axes if ax.get_ylabel()]
     assert len(panels) == 6

@@ -43,8 +43,8 @@ def _line(ax, label):
 def test_filter_input_edges_are_the_true_edges_in_exact_and_the_next_grid_time_in_tick():
     scenario = _scenario(edge=0.12)
     measurements = _measurements(scenario)
-    exact = plotting.filter_input_edges(build_timeline(scenario, measurements, "exact"))
-    tick = plotting.filter_input_edges(build_timeline(scenario, measurements, "tick"))
+    exact = build_timeline(scenario, measurements, "exact").input_edges()
+    tick = build_timeline(scenario, measurements, "tick").input_edges()
     np.testing.assert_allclose(exact, [0.12])
     np.testing.assert_allclose(tick, [0.15])
 

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 import agv
-from agv import faults, robustness
-from agv.evaluation import Configuration
+from agv import faults, metrics, robustness
 from agv.filters.result import SmootherResult
 from agv.measurements import Measurements
+from agv.montecarlo import Configuration
 
 
 def test_failures_count_nan_estimates_and_covariances_that_are_not_positive_definite():
@@ -18,12 +18,12 @@ def test_failures_count_nan_estimates_and_covariances_that_are_not_positive_defi
     P[1, 3, 0, 1] = 0.5  # not symmetric
     P[2, 4, 5, 5] = np.inf
     result = SmootherResult("rts", None, np.arange(5.0), x, P, None, None)
-    counted = robustness.failures(result)
+    counted = metrics.failures(result)
     np.testing.assert_array_equal(counted.nan, [1, 0, 1])
     np.testing.assert_array_equal(counted.not_positive_definite, [0, 2, 0])
     assert counted.total == 4
     with pytest.raises(TypeError, match="result"):
-        robustness.failures(x)
+        metrics.failures(x)
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 import agv
-from agv import analysis, plotting
+from agv import motion, plotting
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUT = ROOT / "docs" / "figures" / "trajectory.png"
@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     scenario = agv.case_study()
     derived = agv.simulate(scenario, seed=0)
     printed = agv.simulate(scenario, seed=0, variant="report")
-    times = sorted({*POSE_TIMES, analysis.first_reversal(derived)})
+    times = sorted({*POSE_TIMES, motion.first_reversal(derived)})
     poses = [int(np.argmin(np.abs(derived.t - time))) for time in times]
 
     figure, axes = plotting.new_figure(height=5.2)

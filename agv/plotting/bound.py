@@ -9,7 +9,7 @@
 * :func:`sign_scatter_figure`: estimates of y against the true y at a few times, run by
   run, with the two lines y-hat = y and y-hat = -y;
 * :func:`wrong_sign_figure`: the fraction of runs whose estimate of y has the wrong sign,
-  against time (:func:`wrong_sign_fraction` computes it).
+  against time (:func:`agv.metrics.wrong_sign_fraction` computes it).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
+from agv import metrics
 from agv.plotting.style import COLORS, STATE_LABELS, new_figure
 
 __all__ = [
@@ -28,7 +29,6 @@ __all__ = [
     "observability_figure",
     "sign_scatter_figure",
     "wrong_sign_figure",
-    "wrong_sign_fraction",
 ]
 
 #: Line styles of the bounds in :func:`bound_figure`, in order.
@@ -200,7 +200,7 @@ def observability_figure(
         zero and infinite values are left out of the logarithmic axes.
     normalised : mapping of label to array_like of shape (K, 6)
         Each filter's mean over runs of ``e_i^2 / P_ii``
-        (:meth:`agv.evaluation.MonteCarlo.normalised_errors`).
+        (:meth:`agv.montecarlo.MonteCarlo.normalised_errors`).
     band : array_like, shape (2,)
         The 95 % band of that mean for a consistent filter.
     height : float
@@ -288,32 +288,6 @@ def sign_scatter_figure(
     return figure
 
 
-def wrong_sign_fraction(
-    truth: ArrayLike, estimate: ArrayLike, threshold: float
-) -> NDArray[np.float64]:
-    """Of the runs with ``|y| > threshold``, the fraction whose estimate has the other sign.
-
-    Parameters
-    ----------
-    truth, estimate : array_like, shape (N, K)
-        True and estimated ``y`` of each run at each time, m.
-    threshold : float
-        Runs closer to ``y = 0`` than this are left out, m (their sign is noise).
-
-    Returns
-    -------
-    numpy.ndarray, shape (K,)
-        NaN where no run is far enough from 0.
-    """
-    truth = np.asarray(truth, dtype=float)
-    estimate = _series(estimate, "estimate", truth.shape)
-    far = np.abs(truth) > threshold
-    wrong = far & (np.sign(estimate) != np.sign(truth))
-    count = far.sum(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(count > 0, wrong.sum(axis=0) / count, np.nan)
-
-
 def wrong_sign_figure(
     t: ArrayLike,
     truth: ArrayLike,
@@ -334,7 +308,7 @@ def wrong_sign_figure(
     estimates : mapping of label to array_like of shape (N, K)
         Each estimator's ``y``, m.
     threshold : float
-        See :func:`wrong_sign_fraction`.
+        See :func:`agv.metrics.wrong_sign_fraction`.
     until : float, optional
         The last time shown, s.
     height : float
@@ -346,7 +320,7 @@ def wrong_sign_figure(
     ax.axhline(0.5, color="0.5", lw=0.8, ls="--", label="a coin toss")
     colors = _palette(list(estimates))
     for label, estimate in estimates.items():
-        fraction = wrong_sign_fraction(truth, estimate, threshold)
+        fraction = metrics.wrong_sign_fraction(truth, estimate, threshold)
         if fraction.shape != t.shape:
             raise ValueError(f"estimates[{label!r}] must have {t.size} times")
         ax.plot(t, fraction, color=colors[label], lw=1.2, label=label)

@@ -226,7 +226,7 @@ def rmse_over_time_figure(
     t : array_like, shape (K,)
         Time, s.
     errors : mapping of label to array_like of shape (N, K, 6)
-        Each estimator's errors in ``N`` runs (:func:`agv.evaluation.errors`); its
+        Each estimator's errors in ``N`` runs (:func:`agv.metrics.errors`); its
         colour is ``COLORS[label.lower()]`` if there is one.
     log : bool
         Logarithmic y axes (the errors span decades between the transient and the rest).

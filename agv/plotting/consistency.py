@@ -1,7 +1,7 @@
 """The Monte Carlo chapter's figures and tables: errors and their consistency over many runs.
 
 What to draw is given as a mapping of labels to *entries*, ``(result, name)``: an
-:class:`agv.evaluation.MonteCarlo` result and the name of one of its configurations, so
+:class:`agv.montecarlo.MonteCarlo` result and the name of one of its configurations, so
 that one figure can set configurations of several results side by side. In the order given:
 
 * :func:`monte_carlo_rmse_figure`: the RMSE over the runs against time, per state, with
@@ -28,7 +28,7 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
-from agv.evaluation import MonteCarlo
+from agv.montecarlo import MonteCarlo
 from agv.plotting.comparison import label_rmse_panels
 from agv.plotting.style import COLORS, STATE_LABELS, new_figure
 
@@ -79,7 +79,7 @@ def monte_carlo_rmse_figure(
 ) -> Figure:
     """The RMSE over the runs at each time, per state, with its 95 % confidence band.
 
-    The band is :meth:`~agv.evaluation.MonteCarlo.rmse_band`: where the true RMS error
+    The band is :meth:`~agv.montecarlo.MonteCarlo.rmse_band`: where the true RMS error
     lies, given the measured one, if the errors are zero-mean Gaussian.
 
     Parameters

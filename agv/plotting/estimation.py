@@ -43,7 +43,7 @@ def plot_errors(
     t : array_like, shape (K,)
         Time, s.
     error : array_like, shape (K, 6)
-        Estimate minus truth (angles wrapped: :func:`agv.evaluation.errors`).
+        Estimate minus truth (angles wrapped: :func:`agv.metrics.errors`).
     cov : array_like, shape (K, 6, 6), optional
         The estimator's covariances; the band is drawn if given.
     label, color

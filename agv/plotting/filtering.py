@@ -27,7 +27,6 @@ from agv.scenario import Scenario
 
 __all__ = [
     "TIMELINE_ROWS",
-    "filter_input_edges",
     "innovation_figure",
     "plot_innovations",
     "plot_timeline",
@@ -47,26 +46,6 @@ _EVENTS_ROW = "filter events"
 _LATE = 1e-9
 
 
-def filter_input_edges(timeline: Timeline) -> np.ndarray:
-    """Where the nominal input a filter predicts with changes, s.
-
-    Walks the prediction pieces of every event: an edge is the start of a piece whose
-    nominal torque differs from the previous piece's. With exact timing these are the
-    input profile's own edges; with tick timing the first grid time at or after each.
-    """
-    edges = []
-    previous = None
-    start = timeline.events[0].time if timeline.events else 0.0
-    for event in timeline.events:
-        for duration, nominal in event.pieces:
-            if previous is not None and not np.array_equal(nominal, previous):
-                edges.append(start)
-            previous = nominal
-            start += duration
-        start = event.time  # no drift from the sum of the durations
-    return np.array(edges)
-
-
 def plot_timeline(
     ax: Axes,
     timeline: Timeline,
@@ -82,7 +61,8 @@ def plot_timeline(
     time, joined to the filled one. The bottom row has the events: squares at grid times,
     where a new step's input noise enters the state, circles at sample times inside a step.
     Faint vertical lines mark the grid, solid red ones the nominal input's edges as the
-    filter predicts with them (:func:`filter_input_edges`), dashed ones ``input_edges``.
+    filter predicts with them (:meth:`agv.filters.timeline.Timeline.input_edges`), dashed
+    ones ``input_edges``.
 
     Parameters
     ----------
@@ -122,7 +102,7 @@ def plot_timeline(
         ax.plot(
             step_t, np.zeros(len(step_t)), "o", ms=5, color="0.5", label="sample time in a step"
         )
-    for number, edge in enumerate(e for e in filter_input_edges(timeline) if e <= until):
+    for number, edge in enumerate(e for e in timeline.input_edges() if e <= until):
         label = "input edge, as the filter predicts" if number == 0 else None
         ax.axvline(edge, color=COLORS["report"], lw=1.4, label=label)
     shown_edges = [float(e) for e in np.atleast_1d(input_edges) if 0 < e <= until]

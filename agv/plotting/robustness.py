@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 
 from agv.faults import changed
 from agv.measurements import Measurements
+from agv.metrics import rmse
 from agv.plotting.style import COLORS, SENSOR_LABELS, STATE_LABELS, new_figure
 
 __all__ = [
@@ -46,11 +47,6 @@ def _runs_states(value: ArrayLike, name: str) -> np.ndarray:
     if array.ndim != 3 or array.shape[-1] != 6:
         raise ValueError(f"{name} must have shape (runs, K, 6), got {array.shape}")
     return array
-
-
-def _rms(error: np.ndarray) -> np.ndarray:
-    """Root mean square over the runs (axis 0)."""
-    return np.sqrt(np.mean(error**2, axis=0))
 
 
 def spoiled_samples_figure(
@@ -132,8 +128,8 @@ def rmse_ratio_figure(
     t = np.asarray(t, dtype=float)
     figure, axes = new_figure(1, len(states), height=height, sharey=True)
     for number, (label, (spoiled, clean)) in enumerate(pairs.items()):
-        ratio = _rms(_runs_states(spoiled, f"pairs[{label!r}] spoiled")) / _rms(
-            _runs_states(clean, f"pairs[{label!r}] clean")
+        ratio = rmse(_runs_states(spoiled, f"pairs[{label!r}] spoiled"), axis=0) / rmse(
+            _runs_states(clean, f"pairs[{label!r}] clean"), axis=0
         )
         for ax, state in zip(axes[0], states, strict=True):
             ax.plot(t, ratio[:, state], color=f"C{number}", lw=1.1, label=label)
@@ -233,9 +229,9 @@ def outage_figure(
         ax.axvspan(*window, color="0.85", lw=0, label="outage")
         for number, (label, (error, variance)) in enumerate(cases.items()):
             color = f"C{number}"
-            rmse = _rms(_runs_states(error, f"cases[{label!r}] error"))
+            rms = rmse(_runs_states(error, f"cases[{label!r}] error"), axis=0)
             spread = np.sqrt(np.mean(_runs_states(variance, f"cases[{label!r}] variance"), 0))
-            ax.plot(t, rmse[:, state], color=color, lw=1.2, label=f"{label}: RMSE")
+            ax.plot(t, rms[:, state], color=color, lw=1.2, label=f"{label}: RMSE")
             ax.plot(t, spread[:, state], color=color, lw=1.0, ls="--", label=rf"{label}: $\sigma$")
         ax.set_yscale("log")
         ax.set_xlabel("time [s]")

@@ -25,9 +25,9 @@ from agv.plotting.style import (
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
-    from agv.analysis import EnergyBalance, LocalErrors
-    from agv.experiments import SteeringSweep
+    from agv.motion import EnergyBalance, LocalErrors
     from agv.simulation import Run
+    from agv.variations import SteeringSweep
 
 __all__ = [
     "case_inputs_figure",
@@ -341,7 +341,7 @@ def plot_steering_sweep(
     axes : array of two Axes
         The plane and the distance plot.
     sweep : SteeringSweep
-        The runs, from :func:`agv.experiments.steering_sweep`.
+        The runs, from :func:`agv.variations.steering_sweep`.
     cmap : str
         Colour map of the change.
     """
@@ -536,7 +536,7 @@ def energy_balance_figure(
     Parameters
     ----------
     balances : mapping
-        :class:`agv.analysis.EnergyBalance` by variant, ``"derived"`` and/or ``"report"``.
+        :class:`agv.motion.EnergyBalance` by variant, ``"derived"`` and/or ``"report"``.
     marker_every : float
         Spacing of the work's markers, s.
     """
@@ -598,7 +598,7 @@ def mechanism_figure(cases: Mapping[str, Run], *, reversal: float) -> Figure:
     reversal : float
         The time to mark, s.
     """
-    from agv.analysis import chassis_yaw_rate, wheel_yaw_rate
+    from agv.motion import chassis_yaw_rate, wheel_yaw_rate
 
     if not 1 <= len(cases) <= 2:
         raise ValueError(f"cases must hold one or two runs, got {len(cases)}")
@@ -795,7 +795,7 @@ def sweep_figure(
 def local_errors_figure(errors: Sequence[LocalErrors], spread: ArrayLike) -> Figure:
     """Local errors of discrete steps, per state, beside the spread of one step of noise.
 
-    One panel per state, log scale: for each :class:`agv.analysis.LocalErrors` the
+    One panel per state, log scale: for each :class:`agv.motion.LocalErrors` the
     discretisation error ``|pieces|`` of every step (a line per method), and, on the steps
     a profile edge cuts, the error of holding the nominal input (``|held|``, of the last
     entry, as markers); the grey line is the noise's spread ``spread``.
@@ -805,7 +805,7 @@ def local_errors_figure(errors: Sequence[LocalErrors], spread: ArrayLike) -> Fig
     errors : sequence of LocalErrors
         One per method, all on the same run.
     spread : array_like, shape (N, 6)
-        ``sqrt(diag(D Q D^T))`` per step (:func:`agv.analysis.noise_spread`).
+        ``sqrt(diag(D Q D^T))`` per step (:func:`agv.motion.noise_spread`).
     """
     spread = np.asarray(spread, dtype=float)
     colors = {"euler": COLORS["report"], "rk4": COLORS["derived"]}

@@ -1,183 +1,43 @@
-"""How good an estimate is: errors against the truth, RMSE, NEES, NIS, settling times,
-and Monte Carlo evaluations of many runs (:func:`monte_carlo`).
+"""Monte Carlo evaluations: estimators over many runs, kept as arrays run by run.
 
-Every function works on arrays with any leading axes (runs of a batch, configurations):
-states ``(..., K, 6)`` on the scenario's grid, as :class:`agv.simulation.Run` and the
-filters' results give them, so that an error is ``estimate - truth`` with no interpolation.
-The two angles (heading and steering) are compared on the circle: their errors are
-wrapped into ``[-pi, pi]``.
+* :class:`Configuration`: one estimator to evaluate, a filter with its settings and
+  whether to smooth it;
+* :func:`evaluate`: every configuration on one chunk of runs, given their measurements
+  and truths, each summarised as an :class:`Outcome` (errors, variances, NEES, NIS, and
+  on request the samples the gate rejected and what broke); configurations that differ
+  only in smoothing share their filter run;
+* :func:`in_workers`: a function over chunks, in forked worker processes;
+* :func:`monte_carlo`: simulate runs chunk by chunk and evaluate every configuration on
+  the same runs (a :class:`MonteCarlo`). :mod:`agv.robustness` evaluates on spoiled
+  measurements with the same :func:`evaluate` and :func:`in_workers`.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from functools import partial
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 from scipy.stats import chi2
 from tqdm import tqdm
 
 from agv._checks import positive_integer
-from agv.filters.gaussian import wrap
 from agv.filters.result import FilterResult, SmootherResult
+from agv.measurements import Measurements
+from agv.metrics import Failures, chi2_band, estimation_errors, failures, rmse
 from agv.scenario import Scenario
 
 if TYPE_CHECKING:
     from agv.simulation import Start
 
-#: Indices of the states that are angles: theta and psi.
-ANGLE_STATES = (2, 3)
-
-
-def _states(value: ArrayLike, name: str) -> NDArray[np.float64]:
-    array = np.asarray(value, dtype=float)
-    if array.ndim < 2 or array.shape[-1] != 6:
-        raise ValueError(f"{name} must have shape (..., K, 6), got {array.shape}")
-    return array
-
-
-def errors(estimate: ArrayLike, truth: ArrayLike) -> NDArray[np.float64]:
-    """``estimate - truth`` with the angle errors wrapped, shape (..., K, 6).
-
-    Parameters
-    ----------
-    estimate : array_like, shape (..., K, 6)
-        Estimated states on the grid (a result's ``x``).
-    truth : array_like, shape (..., K, 6)
-        True states on the same grid (a run's ``x``); broadcast against ``estimate``.
-    """
-    estimate = _states(estimate, "estimate")
-    truth = _states(truth, "truth")
-    if estimate.shape[-2] != truth.shape[-2]:
-        raise ValueError(
-            f"estimate and truth must be on one grid, got {estimate.shape[-2]} and "
-            f"{truth.shape[-2]} times"
-        )
-    error = estimate - truth
-    error[..., ANGLE_STATES] = wrap(error[..., ANGLE_STATES])
-    return error
-
-
-def rmse(error: ArrayLike, axis: int | tuple[int, ...] | None = None) -> NDArray[np.float64]:
-    """Root mean square of errors over ``axis`` (all but the state axis by default)."""
-    error = np.asarray(error, dtype=float)
-    if axis is None:
-        axis = tuple(range(error.ndim - 1))
-    return np.sqrt(np.mean(error**2, axis=axis))
-
-
-def nees(error: ArrayLike, cov: ArrayLike) -> NDArray[np.float64]:
-    """Normalised estimation error squared ``e^T P^-1 e`` at each time, shape (..., K).
-
-    Parameters
-    ----------
-    error : array_like, shape (..., K, n)
-        Errors (from :func:`errors`).
-    cov : array_like, shape (..., K, n, n)
-        The estimator's covariances (a result's ``P``).
-    """
-    error = np.asarray(error, dtype=float)
-    cov = np.asarray(cov, dtype=float)
-    if cov.shape[-2:] != (error.shape[-1],) * 2 or cov.shape[:-2] != error.shape[:-1]:
-        raise ValueError(f"cov must have shape {(*error.shape, error.shape[-1])}, got {cov.shape}")
-    solved = np.linalg.solve(cov, error[..., None])[..., 0]
-    return np.sum(error * solved, axis=-1)
-
-
-def normalised_errors(error: ArrayLike, cov: ArrayLike) -> NDArray[np.float64]:
-    """Each state's squared error over its own variance, ``e_i^2 / P_ii``, shape (..., K, n).
-
-    Their means over runs should be 1; a state whose mean is well above 1 is one the
-    estimator is over-confident about.
-    """
-    error = np.asarray(error, dtype=float)
-    variance = np.diagonal(np.asarray(cov, dtype=float), axis1=-2, axis2=-1)
-    return error**2 / variance
-
-
-def estimation_errors(
-    result: FilterResult | SmootherResult, truth: ArrayLike
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The errors of a result against the truth and their NEES.
-
-    Returns
-    -------
-    error : numpy.ndarray, shape (..., K, 6)
-    nees : numpy.ndarray, shape (..., K)
-    """
-    error = errors(result.x, truth)
-    return error, nees(error, result.P)
-
-
-def chi2_band(dof: ArrayLike, runs: int, probability: float = 0.95) -> NDArray[np.float64]:
-    """Two-sided band of an average of ``runs`` independent chi-square variables.
-
-    The average of ``N`` NEES (or NIS) values with ``n`` degrees of freedom each is
-    ``chi2(N n) / N`` if the estimator is consistent (Bar-Shalom, Li and Kirubarajan 2001,
-    sec. 5.4): the band is ``chi2.ppf([(1 - p) / 2, (1 + p) / 2], N n) / N``.
-
-    Parameters
-    ----------
-    dof : array_like of int
-        Degrees of freedom of one value (6 for the NEES of the six states; the number of
-        samples of an update for NIS).
-    runs : int
-        ``N``, the number of runs averaged.
-    probability : float
-        Probability of the band.
-
-    Returns
-    -------
-    numpy.ndarray, shape (*dof.shape, 2)
-        Lower and upper bounds.
-    """
-    if not 0 < probability < 1:
-        raise ValueError(f"probability must be in (0, 1), got {probability}")
-    if runs < 1:
-        raise ValueError(f"runs must be at least 1, got {runs}")
-    dof = np.asarray(dof)
-    tails = np.array([(1 - probability) / 2, (1 + probability) / 2])
-    return chi2.ppf(tails, runs * dof[..., None]) / runs
-
-
-def settling_time(t: ArrayLike, error: ArrayLike, tolerance: ArrayLike) -> NDArray[np.float64]:
-    """When each state's error enters its tolerance for good, s.
-
-    The first grid time after which ``|error|`` never again exceeds ``tolerance``; 0 if it
-    never does, NaN if it still does at the end.
-
-    Parameters
-    ----------
-    t : array_like, shape (K,)
-        The grid.
-    error : array_like, shape (..., K, n)
-    tolerance : array_like, shape (n,)
-        Positive tolerances, in the states' units.
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., n)
-    """
-    t = np.asarray(t, dtype=float)
-    error = np.asarray(error, dtype=float)
-    tolerance = np.asarray(tolerance, dtype=float)
-    if np.any(tolerance <= 0):
-        raise ValueError("tolerance must be positive")
-    outside = np.abs(error) > tolerance
-    # Index of the last time outside, per run and state; -1 if never.
-    last = t.size - 1 - np.argmax(outside[..., ::-1, :], axis=-2)
-    last = np.where(outside.any(axis=-2), last, -1)
-    settled = np.where(last < 0, t[0], t[np.minimum(last + 1, t.size - 1)])
-    return np.where(last == t.size - 1, np.nan, settled)
-
-
-# Monte Carlo -------------------------------------------------------------------------
+Chunk = TypeVar("Chunk")
+Out = TypeVar("Out")
 
 
 @dataclass(frozen=True)
@@ -222,6 +82,191 @@ class Configuration:
     def key(self) -> tuple:
         """What identifies the filter run: configurations with equal keys share it."""
         return (self.filter, tuple(sorted((k, repr(v)) for k, v in self.settings.items())))
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """One estimator over a set of runs: what an evaluation keeps of its result.
+
+    Attributes
+    ----------
+    errors : numpy.ndarray, shape (N, K + 1, n)
+        Estimate minus truth on the grid, angles wrapped.
+    variances : numpy.ndarray, shape (N, K + 1, n)
+        The diagonals of the estimator's covariances.
+    nees : numpy.ndarray, shape (N, K + 1)
+    nis : numpy.ndarray or None, shape (N, J)
+        The NIS of each update (None for a smoother).
+    dof : numpy.ndarray or None, shape (N, J)
+        Its degrees of freedom (the samples used).
+    event_time : numpy.ndarray or None, shape (J,)
+        When each update was, s.
+    rejected : numpy.ndarray of bool or None, shape (N, n_samples)
+        The samples its gate rejected, record by record (when asked, for a filter).
+    failures : Failures or None
+        NaN estimates and covariances that are not positive definite, per run (when asked).
+    seconds : float
+        CPU time of the estimator over these runs, s (a filter run that configurations
+        share is counted in full for each).
+    """
+
+    errors: NDArray[np.float64]
+    variances: NDArray[np.float64]
+    nees: NDArray[np.float64]
+    nis: NDArray[np.float64] | None
+    dof: NDArray[np.int64] | None
+    event_time: NDArray[np.float64] | None
+    rejected: NDArray[np.bool_] | None
+    failures: Failures | None
+    seconds: float
+
+    @classmethod
+    def of(
+        cls,
+        result: FilterResult | SmootherResult,
+        truth: NDArray[np.float64],
+        seconds: float,
+        *,
+        checks: bool = False,
+    ) -> Outcome:
+        """The outcome of one result against the truth; with ``checks``, also the rejected
+        samples (of a filter) and the failures."""
+        error, nees = estimation_errors(result, truth)
+        events = result.events if isinstance(result, FilterResult) else None
+        return cls(
+            errors=error,
+            variances=np.diagonal(result.P, axis1=-2, axis2=-1).copy(),
+            nees=nees,
+            nis=None if events is None else events.nis,
+            dof=None if events is None else events.dof,
+            event_time=None if events is None else events.time,
+            rejected=events.by_record(events.rejected) if checks and events else None,
+            failures=failures(result) if checks else None,
+            seconds=seconds,
+        )
+
+    @classmethod
+    def joined(cls, outcomes: Sequence[Outcome]) -> Outcome:
+        """The outcomes of consecutive sets of runs as one; their seconds add up."""
+
+        def join(get: Callable[[Outcome], Any]) -> Any:
+            parts = [get(outcome) for outcome in outcomes]
+            return None if parts[0] is None else np.concatenate(parts)
+
+        first = outcomes[0]
+        counted = None
+        if first.failures is not None:
+            counted = Failures(
+                nan=join(lambda o: o.failures.nan),
+                not_positive_definite=join(lambda o: o.failures.not_positive_definite),
+            )
+        return cls(
+            errors=join(lambda o: o.errors),
+            variances=join(lambda o: o.variances),
+            nees=join(lambda o: o.nees),
+            nis=join(lambda o: o.nis),
+            dof=join(lambda o: o.dof),
+            event_time=first.event_time,
+            rejected=join(lambda o: o.rejected),
+            failures=counted,
+            seconds=sum(outcome.seconds for outcome in outcomes),
+        )
+
+    def select(self, runs: slice) -> Outcome:
+        """The outcome of some of its runs (``seconds`` stays the whole set's)."""
+
+        def part(array: NDArray | None) -> NDArray | None:
+            return None if array is None else array[runs]
+
+        counted = None
+        if self.failures is not None:
+            counted = Failures(
+                nan=self.failures.nan[runs],
+                not_positive_definite=self.failures.not_positive_definite[runs],
+            )
+        return Outcome(
+            errors=self.errors[runs],
+            variances=self.variances[runs],
+            nees=self.nees[runs],
+            nis=part(self.nis),
+            dof=part(self.dof),
+            event_time=self.event_time,
+            rejected=part(self.rejected),
+            failures=counted,
+            seconds=self.seconds,
+        )
+
+
+def evaluate(
+    configurations: Mapping[str, Configuration],
+    scenario: Scenario,
+    measurements: Measurements,
+    x0: NDArray[np.float64],
+    truth: NDArray[np.float64],
+    *,
+    checks: bool = False,
+) -> dict[str, Outcome]:
+    """Every configuration on one chunk of runs: filter (and smooth), then summarise.
+
+    Configurations that differ only in smoothing share their filter run, which keeps only
+    what is needed (``store="grid"`` unless one of them smooths); one filter run is
+    dropped before the next is made, so that memory is one run's.
+
+    Parameters
+    ----------
+    configurations : mapping of str to Configuration
+    scenario : Scenario
+    measurements : Measurements
+        A batch of the runs' samples.
+    x0 : numpy.ndarray, shape (N, n)
+        Their initial means.
+    truth : numpy.ndarray, shape (N, K + 1, n)
+        Their true states on the grid.
+    checks : bool
+        Also keep the rejected samples and count the failures (:meth:`Outcome.of`).
+
+    Returns
+    -------
+    dict of str to Outcome
+        In the order of ``configurations``.
+    """
+    groups: dict[tuple, list[str]] = {}
+    for name, configuration in configurations.items():
+        groups.setdefault(configuration.key(), []).append(name)
+    outcomes = {}
+    for names in groups.values():
+        first = configurations[names[0]]
+        store = "smoother" if any(configurations[name].smooth for name in names) else "grid"
+        clock = time.process_time()
+        filtered = first.estimator()(measurements, scenario, x0, store=store, **first.settings)
+        cost = time.process_time() - clock
+        for name in names:
+            result, extra = filtered, 0.0
+            if configurations[name].smooth:
+                clock = time.process_time()
+                result = configurations[name].smoother()(filtered)
+                extra = time.process_time() - clock
+            outcomes[name] = Outcome.of(result, truth, cost + extra, checks=checks)
+            del result
+        del filtered
+    return {name: outcomes[name] for name in configurations}
+
+
+def in_workers(
+    function: Callable[[Chunk], Out],
+    chunks: Sequence[Chunk],
+    workers: int,
+    progress: Callable[[Iterable[Out]], Iterable[Out]] | None = None,
+) -> list[Out]:
+    """``function`` of every chunk, in order: in this process (``workers=1``), or in a pool
+    of ``workers`` processes forked from this one; ``progress`` wraps the results as they
+    come (a tqdm bar)."""
+    wrap = progress or (lambda results: results)
+    if workers == 1 or len(chunks) == 1:
+        return list(wrap(map(function, chunks)))
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(min(workers, len(chunks)), mp_context=context) as pool:
+        return list(wrap(pool.map(function, chunks)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -279,7 +324,7 @@ class MonteCarlo:
         return int(self.truth.shape[0])
 
     def rmse(self, name: str) -> NDArray[np.float64]:
-        """RMSE over the runs at each time, shape (K + 1, 6)."""
+        """RMSE over the runs at each time, shape (K + 1, n)."""
         return rmse(self.errors[name], axis=0)
 
     def rmse_band(self, name: str, probability: float = 0.95) -> NDArray[np.float64]:
@@ -391,96 +436,43 @@ def monte_carlo(
     seeds = np.random.SeedSequence(seed).spawn(int(runs))
     names = tuple(configurations)
     chunks = [seeds[first : first + chunk] for first in range(0, int(runs), int(chunk))]
-    work = partial(_evaluate_chunk, scenario, dict(configurations), start)
     bar = partial(tqdm, total=len(chunks), desc="Monte Carlo", unit="chunk")
     bar = partial(bar, disable=None if progress else True)
-    if workers == 1:
-        outcomes = list(bar(map(work, chunks)))
-    else:
-        context = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(int(workers), mp_context=context) as pool:
-            outcomes = list(bar(pool.map(work, chunks)))
-
-    def joined(name: str, key: str) -> NDArray | None:
-        pieces = [outcome["summaries"][name][key] for outcome in outcomes]
-        return None if pieces[0] is None else np.concatenate(pieces)
-
+    work = partial(_simulated_chunk, scenario, dict(configurations), start)
+    done = in_workers(work, chunks, int(workers), bar)
+    outcomes = {name: Outcome.joined([chunk[1][name] for chunk in done]) for name in names}
     return MonteCarlo(
         scenario=scenario,
         seed=int(seed),
         start=start,
         t=scenario.grid,
-        truth=np.concatenate([outcome["truth"] for outcome in outcomes]),
+        truth=np.concatenate([chunk[0] for chunk in done]),
         names=names,
-        errors={name: joined(name, "errors") for name in names},
-        variances={name: joined(name, "variances") for name in names},
-        nees={name: joined(name, "nees") for name in names},
-        nis={name: joined(name, "nis") for name in names},
-        dof={name: joined(name, "dof") for name in names},
-        event_time={name: outcomes[0]["summaries"][name]["event_time"] for name in names},
-        seconds={
-            name: sum(outcome["seconds"][name] for outcome in outcomes) / runs for name in names
-        },
-        truth_seconds=sum(outcome["truth_seconds"] for outcome in outcomes) / runs,
+        errors={name: outcomes[name].errors for name in names},
+        variances={name: outcomes[name].variances for name in names},
+        nees={name: outcomes[name].nees for name in names},
+        nis={name: outcomes[name].nis for name in names},
+        dof={name: outcomes[name].dof for name in names},
+        event_time={name: outcomes[name].event_time for name in names},
+        seconds={name: outcomes[name].seconds / runs for name in names},
+        truth_seconds=sum(chunk[2] for chunk in done) / runs,
     )
 
 
-def _evaluate_chunk(
+def _simulated_chunk(
     scenario: Scenario,
     configurations: dict[str, Configuration],
     start: Start,
     seeds: list[np.random.SeedSequence],
-) -> dict:
-    """Simulate one chunk of runs and evaluate every configuration on it.
-
-    Configurations that differ only in smoothing share their filter run. The CPU time of
-    a shared filter run is counted in full for each configuration that uses it.
-    """
+) -> tuple[NDArray[np.float64], dict[str, Outcome], float]:
+    """Simulate one chunk of runs and evaluate every configuration on it: the truth, the
+    outcomes, and the CPU seconds of the truth."""
     from agv.simulation import simulate_batch
 
     clock = time.process_time()
     batch = simulate_batch(scenario, seeds, start=start, progress=False)
     truth_seconds = time.process_time() - clock
-    groups: dict[tuple, list[str]] = {}
-    for name, configuration in configurations.items():
-        groups.setdefault(configuration.key(), []).append(name)
-    summaries, seconds = {}, {}
-    for names in groups.values():
-        # One filter run per group, dropped before the next group's: memory is one group's.
-        first = configurations[names[0]]
-        store = "smoother" if any(configurations[name].smooth for name in names) else "grid"
-        clock = time.process_time()
-        filtered = first.estimator()(
-            batch.measurements, batch.scenario, batch.x0_estimate, store=store, **first.settings
-        )
-        cost = time.process_time() - clock
-        for name in names:
-            result, extra = filtered, 0.0
-            if configurations[name].smooth:
-                clock = time.process_time()
-                result = configurations[name].smoother()(filtered)
-                extra = time.process_time() - clock
-            seconds[name] = cost + extra
-            summaries[name] = _summary(result, batch.x)
-            del result
-        del filtered
-    return {
-        "truth": batch.x,
-        "summaries": summaries,
-        "seconds": seconds,
-        "truth_seconds": truth_seconds,
-    }
-
-
-def _summary(result: FilterResult | SmootherResult, truth: NDArray) -> dict:
-    """What a Monte Carlo keeps of one chunk's result."""
-    error, values = estimation_errors(result, truth)
-    events = result.events if isinstance(result, FilterResult) else None
-    return {
-        "errors": error,
-        "variances": np.diagonal(result.P, axis1=-2, axis2=-1).copy(),
-        "nees": values,
-        "nis": None if events is None else events.nis,
-        "dof": None if events is None else events.dof,
-        "event_time": None if events is None else events.time,
-    }
+    outcomes = evaluate(
+        configurations, batch.scenario, batch.measurements, batch.x0_estimate, batch.x
+    )
+    return batch.x, outcomes, truth_seconds
