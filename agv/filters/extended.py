@@ -110,16 +110,7 @@ def ekf(
     TypeError, ValueError
         For arguments of the wrong type, shape or value; the message names the argument.
     """
-    options = EkfOptions(
-        method=method,
-        timing=timing,
-        variant=variant,
-        slips=slips,
-        gate=gate,
-        components=components,
-        store=store,
-        iterations=iterations,
-    )
+    options = EkfOptions(method, timing, variant, slips, gate, components, store, iterations)
     problem = prepare(measurements, scenario, x0, P0=P0, system=system, options=options)
     return run(problem, options)
 

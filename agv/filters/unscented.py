@@ -91,16 +91,7 @@ def ukf(
         For arguments of the wrong type, shape or value; the message names the argument.
     """
     options = UkfOptions(
-        method=method,
-        timing=timing,
-        variant=variant,
-        slips=slips,
-        gate=gate,
-        components=components,
-        store=store,
-        alpha=alpha,
-        beta=beta,
-        kappa=kappa,
+        method, timing, variant, slips, gate, components, store, alpha, beta, kappa
     )
     problem = prepare(measurements, scenario, x0, P0=P0, system=system, options=options)
     return run(problem, options)
