@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from agv._checks import count
 from agv.filters.gaussian import log_sum_exp, symmetrize, wrap
@@ -74,6 +74,16 @@ def split(
     weights /= weights.sum()
     spread = np.sqrt((1 - ratio**2) / np.sum(weights * grid**2))
     return grid * spread, weights, float(ratio)
+
+
+def effective_size(weights: ArrayLike, axis: int = -2) -> NDArray[np.float64]:
+    """How many components of Gaussian sums count: ``1 / sum_c w_c^2`` over the components'
+    ``axis``, from 1 (one component carries all the weight) to ``K`` (all weigh the same).
+
+    ``weights`` are normalised weights, for example a Gaussian-sum result's ``weights``,
+    shape (..., K, J), whose components' axis is the default.
+    """
+    return 1.0 / np.sum(np.asarray(weights, dtype=float) ** 2, axis=axis)
 
 
 @dataclass(frozen=True, eq=False)

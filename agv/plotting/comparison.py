@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse
 from numpy.typing import ArrayLike
 
+from agv.metrics import rmse
 from agv.plotting.style import COLORS, STATE_LABELS, new_figure
 
 __all__ = [
@@ -241,7 +242,7 @@ def rmse_over_time_figure(
             raise ValueError(
                 f"errors[{label!r}] must have shape (N, {t.size}, 6), got {error.shape}"
             )
-        rms = np.sqrt(np.mean(error**2, axis=0))
+        rms = rmse(error, axis=0)
         for index, ax in enumerate(axes.ravel()):
             ax.plot(t, rms[:, index], color=_color(label, number), lw=1.0, label=label)
     label_rmse_panels(axes, log=log)

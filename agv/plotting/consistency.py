@@ -26,8 +26,9 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
-from scipy.stats import chi2
 
+from agv.filters.mixture import effective_size
+from agv.metrics import chi2_band, rmse
 from agv.montecarlo import MonteCarlo
 from agv.plotting.comparison import label_rmse_panels
 from agv.plotting.style import COLORS, STATE_LABELS, new_figure
@@ -232,7 +233,7 @@ def normalised_errors_figure(
     for ax in axes.ravel()[len(entries) :]:
         ax.set_visible(False)
     for ax, (title, (result, name)) in zip(axes.ravel(), entries.items(), strict=False):
-        lower, upper = chi2.ppf([0.025, 0.975], result.runs) / result.runs
+        lower, upper = chi2_band(1, result.runs)
         ax.axhspan(lower, upper, color=_BAND, alpha=0.35, lw=0,
                    label=f"95 % band, {result.runs} runs")  # fmt: skip
         values = result.normalised_errors(name)
@@ -333,7 +334,7 @@ def mixture_weights_figure(
     weights = np.asarray(weights, dtype=float)
     if weights.ndim != 3 or weights.shape[-1] != time.size:
         raise ValueError(f"weights must have shape (N, n_c, {time.size}), got {weights.shape}")
-    effective = 1.0 / np.sum(weights**2, axis=1)
+    effective = effective_size(weights)
     low, high = np.quantile(effective, quantiles, axis=0)
     figure, axes = new_figure(1, 1, height=height)
     ax = axes[0, 0]
@@ -368,7 +369,7 @@ def consistency_table(entries: Entries, *, late: float = 10.0, after: float = 5.
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for label, (result, name) in entries.items():
         shown = result.t >= late
-        rms = 1e3 * np.sqrt(np.mean(result.errors[name][:, shown] ** 2, axis=(0, 1)))
+        rms = 1e3 * rmse(result.errors[name][:, shown], axis=(0, 1))
         nis = result.nis_inside(name) if result.nis[name] is not None else np.nan
         values = [
             *rms,
