@@ -220,7 +220,7 @@ def update(
         cross = cov @ np.swapaxes(H, 1, 2)
         innovation_cov = H @ cross + noise
         if used is None:
-            used, rejected = gate.select(values, residual, innovation_cov)
+            used, rejected = gate.select(event, values, residual, innovation_cov)
         correction = correct(
             mean, cov, residual, cross, innovation_cov, event.variances, used, rejected, H
         )

@@ -1,7 +1,7 @@
 """Which samples an update uses: the innovation gate.
 
-An update asks its gate, with the samples of the event and their innovations, which of
-them to use (:class:`Gate`). The filters' gate is :class:`ChiSquareGate`, a chi-square
+An update asks its gate, with the event, its samples and their innovations, which of them
+to use (:class:`Gate`). The filters' gate is :class:`ChiSquareGate`, a chi-square
 test on each sample (:func:`select_samples`); a Gaussian sum's gate decides for the whole
 mixture (:class:`agv.filters.mixture.MixtureGate`). Another outlier policy is another
 class with the same method: it is made once per filter call, so it may keep what it needs
@@ -16,17 +16,20 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from agv.filters.timeline import Event
+
 
 class Gate(Protocol):
     """What an update asks: which samples of the event to use, and which were refused."""
 
     def select(
-        self, values: NDArray, innovation: NDArray, innovation_cov: NDArray
+        self, event: Event, values: NDArray, innovation: NDArray, innovation_cov: NDArray
     ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
         """``(used, rejected)``, boolean arrays of the shape of ``values`` (R, k).
 
-        ``values`` are the samples (NaN where missing), ``innovation`` their innovations
-        ``z - z_hat`` (angles wrapped) and ``innovation_cov`` the stacked ``S``, (R, k, k).
+        ``event`` is the update's (its time and sensors), ``values`` are its samples (NaN
+        where missing), ``innovation`` their innovations ``z - z_hat`` (angles wrapped) and
+        ``innovation_cov`` the stacked ``S``, (R, k, k).
         """
         ...
 
@@ -63,7 +66,7 @@ class ChiSquareGate:
     threshold: float
 
     def select(
-        self, values: NDArray, innovation: NDArray, innovation_cov: NDArray
+        self, event: Event, values: NDArray, innovation: NDArray, innovation_cov: NDArray
     ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-        """See :meth:`Gate.select`."""
+        """See :meth:`Gate.select`; the test needs nothing of the event."""
         return select_samples(values, innovation, innovation_cov, self.threshold)

@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from agv._checks import count
 from agv.filters.gaussian import log_sum_exp, symmetrize, wrap
+from agv.filters.timeline import Event
 
 #: The state that :func:`split` divides: the heading theta.
 SPLIT_STATE = 2
@@ -181,7 +182,7 @@ class MixtureGate:
     weights: MixtureWeights
 
     def select(
-        self, values: NDArray, innovation: NDArray, innovation_cov: NDArray
+        self, event: Event, values: NDArray, innovation: NDArray, innovation_cov: NDArray
     ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
         """See :meth:`agv.filters.gate.Gate.select`; ``values`` of every component."""
         present = ~np.isnan(values)

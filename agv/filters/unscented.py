@@ -233,7 +233,7 @@ def update(
     innovation = values - predicted
     if angle_rows:
         innovation[:, angle_rows] = wrap(innovation[:, angle_rows])
-    used, rejected = gate.select(values, innovation, innovation_cov)
+    used, rejected = gate.select(event, values, innovation, innovation_cov)
     return correct(
         points.mean, points.cov, innovation, cross, innovation_cov, event.variances, used, rejected
     )
