@@ -127,7 +127,7 @@ def run(problem: Problem, options: EkfOptions) -> FilterResult:
             mean, cov = prediction.mean, prediction.cov
             recorder.predicted(j, prediction)
         if event.records.size:
-            samples = problem.samples(event.records)
+            samples = problem.values[:, event.records]
             correction = update(
                 system, mean, cov, event, samples, recorder.gate, options.iterations
             )

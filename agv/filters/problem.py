@@ -74,10 +74,6 @@ class Problem:
         """The augmented prior of every run, ``(x0, 0)`` and ``blockdiag(P0, Q)``."""
         return augmented_prior(self.x0, self.P0, self.Q)
 
-    def samples(self, records: NDArray[np.int64]) -> NDArray[np.float64]:
-        """The values of some records in every run, shape (R, len(records))."""
-        return self.values[:, records]
-
 
 def prepare(
     measurements: Measurements,

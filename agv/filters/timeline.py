@@ -183,12 +183,12 @@ def build_timeline(
                 variances=np.array([variance[name] for name in sensors]),
             )
         )
-    width = max((event.records.size for event in events), default=0)
-    records = np.full((len(events), width), -1)
-    sensors = np.full((len(events), width), "", dtype=measurements.sensors.dtype)
-    for j, event in enumerate(events):
-        records[j, : event.records.size] = event.records
-        sensors[j, : event.records.size] = event.sensors
+    # The same records padded into one array: event j's are bounds[j] + 0, 1, ...
+    counts = np.diff(bounds)
+    slot = np.arange(counts.max(initial=0))
+    present = slot < counts[:, None]
+    records = np.where(present, bounds[:-1, None] + slot, -1)
+    sensors = np.where(present, measurements.sensors[np.where(present, records, 0)], "")
     return Timeline(timing, tuple(events), np.flatnonzero(is_grid), records, sensors)
 
 

@@ -28,7 +28,7 @@ noise is replaced by the next step's fresh ``N(0, Q)`` (see :mod:`agv.filters.au
 from __future__ import annotations
 
 from collections.abc import Collection
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -116,7 +116,7 @@ def run(problem: Problem, options: UkfOptions) -> FilterResult:
         if event.records.size:
             points = SigmaPoints.of(mean, cov, weights)
             fallbacks += points.fallback
-            samples = problem.samples(event.records)
+            samples = problem.values[:, event.records]
             correction = update(system, points, event, samples, recorder.gate)
             mean, cov = correction.mean, correction.cov
             recorder.updated(j, event, correction)
@@ -124,9 +124,9 @@ def run(problem: Problem, options: UkfOptions) -> FilterResult:
     return recorder.result("ukf", options, fallbacks)
 
 
-@dataclass(frozen=True, eq=False)
-class SigmaPoints:
-    """The sigma points of every run's Gaussian ``N(mean, cov)``.
+class SigmaPoints(NamedTuple):
+    """The sigma points of every run's Gaussian ``N(mean, cov)`` (a named tuple: one is
+    made before every prediction and every update).
 
     Attributes
     ----------
