@@ -103,25 +103,25 @@ def run(problem: Problem, options: UkfOptions) -> FilterResult:
     ``problem`` may be reused for other options of the same data."""
     system, events = problem.system, problem.timeline.events
     weights = unscented_weights(problem.augmented_size, options.alpha, options.beta, options.kappa)
-    fallbacks = np.zeros(problem.runs, dtype=int)
+    fallbacks = [np.zeros(problem.runs, dtype=bool)]  # which runs fell back, at each draw
     mean, cov = problem.prior()
     recorder = record.start(problem, options.store, mean, cov)
     for j, event in enumerate(events):
         if j:
             points = SigmaPoints.of(mean, cov, weights)
-            fallbacks += points.fallback
+            fallbacks.append(points.fallback)
             prediction = predict(system, points, event, problem.Q)
             mean, cov = prediction.mean, prediction.cov
             recorder.predicted(j, prediction)
         if event.records.size:
             points = SigmaPoints.of(mean, cov, weights)
-            fallbacks += points.fallback
+            fallbacks.append(points.fallback)
             samples = problem.values[:, event.records]
             correction = update(system, points, event, samples, recorder.gate)
             mean, cov = correction.mean, correction.cov
             recorder.updated(j, event, correction)
         recorder.filtered(j, mean, cov)
-    return recorder.result("ukf", options, fallbacks)
+    return recorder.result("ukf", options, np.sum(fallbacks, axis=0, dtype=int))
 
 
 class SigmaPoints(NamedTuple):
