@@ -5,18 +5,16 @@ import pytest
 
 from agv import analysis
 from agv.params import VehicleParams
-from agv.scenario import InputProfile, case_study, validation_cases
-from agv.simulation import simulate
+from agv.scenario import InputProfile, validation_cases
 
 
 @pytest.fixture(scope="module")
-def runs():
-    straight, steer, reverse_torque = validation_cases()
+def runs(simulated):
     return {
-        "straight": simulate(straight, 0),
-        "steer": simulate(steer, 0),
-        "steer-reverse-torque": simulate(reverse_torque, 0),
-        "case-study": simulate(case_study(), 0),
+        "straight": simulated.validation(0, 0),
+        "steer": simulated.validation(1, 0),
+        "steer-reverse-torque": simulated.validation(2, 0),
+        "case-study": simulated.case_study(0),
     }
 
 
@@ -138,10 +136,10 @@ def test_input_impulse_of_pulses():
 
 @pytest.mark.parametrize("variant", ["derived", "report"])
 @pytest.mark.parametrize("case", [1, 2])
-def test_wheel_yaw_rate_is_the_steering_impulse(case, variant):
+def test_wheel_yaw_rate_is_the_steering_impulse(case, variant, simulated):
     """The first integral of the steering equation, along the simulated truth."""
     scenario = validation_cases()[case]
-    run = simulate(scenario, 0, variant=variant)
+    run = simulated.validation(case, 0, variant)
     expected = analysis.input_impulse(scenario.inputs, run.t)[:, 1] / scenario.params.Ipz
     np.testing.assert_allclose(analysis.wheel_yaw_rate(run), expected, rtol=0, atol=1e-7)
     assert np.ptp(expected) > 0.2

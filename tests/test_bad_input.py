@@ -84,12 +84,14 @@ def test_bad_unscented_parameters_are_named(scenario, batch, change, name):
 
 
 @pytest.mark.parametrize("estimator", [filters.ekf, filters.ukf])
-def test_measurements_the_scenario_does_not_describe_are_named(scenario, batch, estimator):
+def test_measurements_the_scenario_does_not_describe_are_named(
+    scenario, batch, estimator, simulated
+):
     run = batch.run(0)
     early = Measurements([-0.1, 0.0], ["x", "x"], [0.0, 0.0])
     with pytest.raises(ValueError, match="sample times"):
         estimator(early, scenario, run.x0_estimate)
-    whole = agv.simulate(agv.case_study(), 0).measurements  # 30 s for a 1 s scenario
+    whole = simulated.case_study(0).measurements  # 30 s for a 1 s scenario
     with pytest.raises(ValueError, match="sample times"):
         estimator(whole, scenario, run.x0_estimate)
     without_range = dataclasses.replace(

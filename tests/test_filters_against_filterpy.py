@@ -43,8 +43,8 @@ def scenario() -> agv.scenario.Scenario:
 
 
 @pytest.fixture(scope="module")
-def run(scenario) -> Run:
-    return agv.simulate(scenario, 3)
+def run(simulated) -> Run:
+    return simulated.case_study(3)
 
 
 def tick_steps(run: Run, values: NDArray[np.float64] | None = None) -> list[peers.Step]:
@@ -166,8 +166,8 @@ def test_ekf_with_the_reports_slips_equals_filterpy(run, method):
     assert np.abs(plain.x - result.x).max() > 1e-2
 
 
-def test_ekf_of_a_batch_equals_filterpy_run_by_run(scenario, run):
-    other = agv.simulate(scenario, 4)
+def test_ekf_of_a_batch_equals_filterpy_run_by_run(scenario, run, simulated):
+    other = simulated.case_study(4)
     batch = agv.measurements.Measurements.stack([run.measurements, other.measurements])
     x0 = np.stack([run.x0_estimate, other.x0_estimate])
     result = ekf(batch, scenario, x0, timing="tick", gate=None, components=1)

@@ -22,15 +22,15 @@ def scenario():
 
 
 @pytest.fixture(scope="module")
-def run(scenario):
-    return agv.simulate(scenario, 3)
+def run(simulated):
+    return simulated.case_study(3)
 
 
 @pytest.fixture(scope="module")
 def batch(scenario):
-    runs = [agv.simulate(scenario, seed) for seed in range(20)]
-    measurements = Measurements.stack([r.measurements for r in runs])
-    return runs, measurements, np.stack([r.x0_estimate for r in runs])
+    """Seeds 0 to 19, integrated together (each within 1e-6 m of its single run)."""
+    batch = agv.simulate_batch(scenario, range(20), progress=False)
+    return [batch.run(i) for i in range(20)], batch.measurements, batch.x0_estimate
 
 
 def errors(estimate, truth):
@@ -114,10 +114,10 @@ def test_the_report_slips_change_the_estimate(scenario, run):
     assert slipped.settings["slips"] == ("ipy", "psi_dot")
 
 
-def test_the_gate_rejects_a_gross_outlier_and_reports_it(scenario):
+def test_the_gate_rejects_a_gross_outlier_and_reports_it(scenario, simulated):
     # Seed 0: a run whose transient the gate lets through (on seed 3 it does not, and the
     # gated EKF diverges: see the bad-data chapter).
-    run = agv.simulate(scenario, 0)
+    run = simulated.case_study(0)
     values = run.measurements.values.copy()
     index = np.flatnonzero((run.measurements.sensors == "d_a") & (run.measurements.times > 20))[0]
     values[index] += 3.0  # a 3 m reflection
