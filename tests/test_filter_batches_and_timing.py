@@ -70,11 +70,29 @@ def filter_and_smooth(name: str):
     return UNSCENTED, filters.urts
 
 
+@pytest.fixture(scope="module")
+def filtered_alone(case_runs):
+    """``(name, timing, index) -> `` run ``index`` of ``case_runs`` filtered alone, each
+    filtered once for the tests that need it."""
+    made = {}
+
+    def filtered(name: str, timing: str, index: int):
+        if (name, timing, index) not in made:
+            run_filter, _ = filter_and_smooth(name)
+            measurements, x0 = case_runs.measurements.run(index), case_runs.x0_estimate[index]
+            made[name, timing, index] = run_filter(
+                measurements, case_runs.scenario, x0, timing=timing
+            )
+        return made[name, timing, index]
+
+    return filtered
+
+
 @pytest.mark.parametrize(
     "name", ["ekf", pytest.param("ukf", marks=needs_ukf)], ids=["ekf+rts", "ukf+urts"]
 )
 @pytest.mark.parametrize("timing", ["exact", "tick"])
-def test_a_batch_equals_its_runs_one_by_one(case_runs, name, timing):
+def test_a_batch_equals_its_runs_one_by_one(case_runs, filtered_alone, name, timing):
     run_filter, smooth = filter_and_smooth(name)
     scenario = case_runs.scenario
     batch, x0 = case_runs.measurements, case_runs.x0_estimate
@@ -82,7 +100,7 @@ def test_a_batch_equals_its_runs_one_by_one(case_runs, name, timing):
     smoothed = smooth(filtered)
     assert filtered.x.shape == (RUNS, scenario.grid.size, 6)
     for index in range(RUNS):
-        single = run_filter(batch.run(index), scenario, x0[index], timing=timing)
+        single = filtered_alone(name, timing, index)
         relative = COVARIANCE_TOLERANCE[name]
         assert_same(filtered.x[index], filtered.P[index], single.x, single.P, relative=relative)
         single_smoothed = smooth(single)
@@ -149,11 +167,6 @@ def test_exact_timing_equals_tick_timing_when_everything_is_on_the_grid(grid_run
 
 
 @pytest.mark.parametrize("name", ["ekf", pytest.param("ukf", marks=needs_ukf)], ids=["ekf", "ukf"])
-def test_exact_and_tick_timing_differ_on_the_case_study(case_runs, name):
-    run_filter, _ = filter_and_smooth(name)
-    run = case_runs.run(0)
-    exact, tick = (
-        run_filter(run.measurements, run.scenario, run.x0_estimate, timing=timing)
-        for timing in ("exact", "tick")
-    )
+def test_exact_and_tick_timing_differ_on_the_case_study(filtered_alone, name):
+    exact, tick = (filtered_alone(name, timing, 0) for timing in ("exact", "tick"))
     assert np.abs(exact.x - tick.x).max() > 1e-3
