@@ -1,7 +1,8 @@
 # Build and test the book. Needs only Python 3.11 on the machine; everything else is
 # installed into .venv from requirements.txt (pinned) and pyproject.toml (the agv package).
 #
-#   make test                 unit tests (pytest tests) and every notebook under nbval
+#   make test                 unit tests and every notebook under nbval, one session on
+#                             every core (test-unit, test-notebooks: either part alone)
 #   make book                 execute every notebook, build the HTML into _build/html
 #   make chapter NB=notebooks/02-validation.ipynb
 #                             execute one chapter; full outputs land in _build/executed/
@@ -22,7 +23,7 @@ STAMP := $(VENV)/.installed
 BUILD := _build
 NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
 NB ?=
-PY_DIRS := $(wildcard agv tests benchmarks tools notebooks)
+PY_DIRS := $(wildcard agv tests benchmarks tools notebooks conftest.py)
 
 # The venv's tools first (jupyter, the kernel's python); quiet, deterministic kernels.
 export PATH := $(abspath $(BIN)):$(PATH)
@@ -32,6 +33,10 @@ export TQDM_DISABLE := 1
 
 NBVAL_FLAGS := --nbval-lax --nbval-current-env --nbval-cell-timeout=600 \
 	--nbval-sanitize-with tools/nbval_sanitize.cfg -p no:cacheprovider
+# pytest-xdist on every core, a file (a notebook, a test module) at a time, the longest
+# first (conftest.py).
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+XDIST_FLAGS := -n $(JOBS) --dist loadfile --no-loadscope-reorder
 
 .PHONY: help venv test test-unit test-notebooks book check-offline chapter outputs \
 	lint format readme-figure lab clean distclean
@@ -48,15 +53,17 @@ $(STAMP): requirements.txt pyproject.toml
 	$(BIN)/python -m pip install --quiet --no-deps -e .
 	@touch $@
 
-test: test-unit test-notebooks
+# The unit tests and the notebooks in one session, so that neither core waits for the
+# other part. nbval runs each notebook in a fresh kernel and compares the outputs of the
+# cells marked "# NBVAL_CHECK_OUTPUT". AGV_QUICK=1 lets a notebook shorten long loops.
+test: $(STAMP)
+	AGV_QUICK=1 $(BIN)/python -m pytest $(XDIST_FLAGS) $(NBVAL_FLAGS) tests notebooks/
 
 test-unit: $(STAMP)
-	$(BIN)/python -m pytest tests
+	$(BIN)/python -m pytest $(XDIST_FLAGS) tests
 
-# nbval runs each notebook in a fresh kernel and compares the outputs of the cells
-# marked "# NBVAL_CHECK_OUTPUT". AGV_QUICK=1 lets a notebook shorten long loops.
 test-notebooks: $(STAMP)
-	AGV_QUICK=1 $(BIN)/python -m pytest $(NBVAL_FLAGS) notebooks/
+	AGV_QUICK=1 $(BIN)/python -m pytest $(XDIST_FLAGS) $(NBVAL_FLAGS) notebooks/
 
 book: $(STAMP)
 	$(BIN)/python tools/build_book.py
