@@ -10,6 +10,7 @@
 #   make lint                 ruff, and stored notebooks are stripped and PNG-only
 #   make readme-figure        redraw docs/figures/trajectory.png, the README's figure
 #   make lab [LAB_FLAGS=...]  open the chapters in JupyterLab, from the same environment
+#                             (installs requirements-lab.txt on first use)
 #   make clean                remove _build and caches (keeps .venv); distclean also .venv
 
 SHELL := /bin/bash
@@ -20,6 +21,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+LAB_STAMP := $(VENV)/.installed-lab
 BUILD := _build
 NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
 NB ?=
@@ -46,11 +48,15 @@ help:
 
 venv: $(STAMP)
 
-# Re-installed whenever the pins or the package metadata change.
+# Re-installed whenever the pins or the package metadata change. pip byte-compiles what it
+# installs one file after another; --no-compile and compileall on every core instead give
+# the same .pyc files (imports would compile the modules in every new process if
+# PYTHONDONTWRITEBYTECODE is set and they were missing).
 $(STAMP): requirements.txt pyproject.toml
 	@test -x $(BIN)/python || { echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
-	$(BIN)/python -m pip install --quiet -r requirements.txt
-	$(BIN)/python -m pip install --quiet --no-deps -e .
+	$(BIN)/python -m pip install --quiet --no-compile -r requirements.txt
+	$(BIN)/python -m pip install --quiet --no-compile --no-deps -e .
+	$(BIN)/python -m compileall -q -j 0 $$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')
 	@touch $@
 
 # The unit tests and the notebooks in one session, so that neither core waits for the
@@ -95,7 +101,11 @@ readme-figure: $(STAMP)
 # Interactive: the chapters in JupyterLab on the pinned environment, with progress bars
 # (the builds turn them off). LAB_FLAGS go to jupyter-lab, e.g. LAB_FLAGS=--no-browser.
 LAB_FLAGS ?=
-lab: $(STAMP)
+$(LAB_STAMP): requirements-lab.txt $(STAMP)
+	$(BIN)/python -m pip install --quiet -r requirements-lab.txt -c requirements.txt
+	@touch $@
+
+lab: $(LAB_STAMP)
 	unset TQDM_DISABLE; $(BIN)/jupyter-lab --ServerApp.root_dir=. \
 		--LabApp.default_url=/lab/tree/notebooks $(LAB_FLAGS)
 
