@@ -11,6 +11,8 @@
 #   make readme-figure        redraw docs/figures/trajectory.png, the README's figure
 #   make lab [LAB_FLAGS=...]  open the chapters in JupyterLab, from the same environment
 #                             (installs requirements-lab.txt on first use)
+#   make studies              compute every precomputed study (studies/*.py) into studies/data
+#   make study NAME=...       compute one; WORKERS=2 splits its runs over two processes
 #   make clean                remove _build and caches (keeps .venv); distclean also .venv
 
 SHELL := /bin/bash
@@ -25,7 +27,7 @@ LAB_STAMP := $(VENV)/.installed-lab
 BUILD := _build
 NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
 NB ?=
-PY_DIRS := $(wildcard agv tests benchmarks tools notebooks conftest.py)
+PY_DIRS := $(wildcard agv tests benchmarks tools notebooks studies conftest.py)
 
 # The venv's tools first (jupyter, the kernel's python); quiet, deterministic kernels.
 export PATH := $(abspath $(BIN)):$(PATH)
@@ -39,9 +41,11 @@ NBVAL_FLAGS := --nbval-lax --nbval-current-env --nbval-cell-timeout=600 \
 # first (conftest.py).
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 XDIST_FLAGS := -n $(JOBS) --dist loadfile --no-loadscope-reorder
+WORKERS ?= 1
+NAME ?=
 
 .PHONY: help venv test test-unit test-notebooks book check-offline chapter outputs \
-	lint format readme-figure lab clean distclean
+	lint format readme-figure lab studies study clean distclean
 
 help:
 	@sed -n '1,/^$$/p' Makefile | sed -n 's/^# \{0,1\}//p'
@@ -108,6 +112,15 @@ $(LAB_STAMP): requirements-lab.txt $(STAMP)
 lab: $(LAB_STAMP)
 	unset TQDM_DISABLE; $(BIN)/jupyter-lab --ServerApp.root_dir=. \
 		--LabApp.default_url=/lab/tree/notebooks $(LAB_FLAGS)
+
+# Precomputed studies (see agv/studies.py): each studies/NAME.py writes studies/data/NAME.npz
+# and NAME.json, which git keeps; tests/test_studies.py recomputes a few runs of each.
+studies: $(STAMP)
+	$(BIN)/python -m agv.studies --workers $(WORKERS)
+
+study: $(STAMP)
+	@test -n "$(NAME)" || { echo "usage: make study NAME=studyname [WORKERS=2]"; exit 2; }
+	$(BIN)/python -m agv.studies --workers $(WORKERS) $(NAME)
 
 clean:
 	rm -rf $(BUILD) .pytest_cache .ruff_cache .jupyter_cache

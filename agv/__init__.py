@@ -27,6 +27,7 @@ _MODULES = (
     "plotting",
     "scenario",
     "simulation",
+    "studies",
     "symbolic",
     "unscented",
 )
