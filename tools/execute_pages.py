@@ -155,7 +155,7 @@ def execute_page(path: Path, cells: bool = False) -> tuple[nbformat.NotebookNode
         **hooks,
     )
     timing = Timing(
-        page=path.relative_to(ROOT).as_posix(),
+        page=page_name(path),
         wall=time.perf_counter() - wall_before,
         cpu=_children_cpu() - cpu_before,
         cells=sorted(cell_times, key=lambda item: -item[1]),
@@ -169,10 +169,18 @@ def budget_kind() -> str:
     return "test" if os.environ.get("AGV_QUICK") == "1" else "book"
 
 
+def page_name(path: Path) -> str:
+    """A page's name in the budget: its path from the repository's root."""
+    try:
+        return path.resolve().relative_to(ROOT).as_posix()
+    except ValueError:
+        return path.as_posix()
+
+
 def longest_first(pages: list[Path]) -> list[Path]:
     """The pages ordered by budget, largest first (pages without one go last)."""
     budget = budgets(budget_kind())
-    return sorted(pages, key=lambda path: -budget.get(path.relative_to(ROOT).as_posix(), 0.0))
+    return sorted(pages, key=lambda path: -budget.get(page_name(path), 0.0))
 
 
 def execute_pages(
