@@ -34,6 +34,11 @@ export PATH := $(abspath $(BIN)):$(PATH)
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 # Progress bars belong to interactive sessions, not to the built pages or the test logs.
 export TQDM_DISABLE := 1
+# One BLAS thread per process: the builds use the cores with processes (pytest-xdist
+# workers, the pages' pool, the Monte Carlo workers), and on a busy machine OpenBLAS's
+# threads make the small factorisations the filters call in loops many times slower.
+export OPENBLAS_NUM_THREADS := 1
+export OMP_NUM_THREADS := 1
 
 NBVAL_FLAGS := --nbval-lax --nbval-current-env --nbval-cell-timeout=600 \
 	--nbval-sanitize-with tools/nbval_sanitize.cfg -p no:cacheprovider
