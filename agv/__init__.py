@@ -29,6 +29,7 @@ _MODULES = (
     "robustness",
     "scenario",
     "simulation",
+    "studies",
     "symbolic",
     "unscented",
     "variations",
