@@ -1,7 +1,11 @@
 """Tests of agv.motion: crossings, reversals, the summary and the closed-form straight line."""
 
+import itertools
+
 import numpy as np
+import peers
 import pytest
+from scipy.integrate import solve_ivp
 
 from agv import motion
 from agv.params import VehicleParams
@@ -52,10 +56,10 @@ def test_bad_crossing_input(t, signal):
 
 
 def test_reversal_times_from_arrays_and_argument_checks(runs):
+    t = np.linspace(0.0, 5.0, 2001)
+    np.testing.assert_allclose(motion.reversal_times(t, np.cos(t)), [np.pi / 2, 3 * np.pi / 2],
+                               atol=1e-6)  # fmt: skip
     run = runs["steer"]
-    np.testing.assert_array_equal(
-        motion.reversal_times(run), motion.reversal_times(run.t, run.speed)
-    )
     with pytest.raises(ValueError, match="speed"):
         motion.reversal_times(run, run.speed)
     with pytest.raises(ValueError, match="speed"):
@@ -77,14 +81,38 @@ def test_steer_reverses_by_the_steering_running_away(runs):
     """The case-2 reversal: psi passes pi/2 while the wheel keeps spinning forward."""
     run = runs["steer"]
     summary = motion.summarize(run)
-    assert summary.first_reversal is not None
-    assert 1.84 < summary.first_reversal < run.t[-1]
+    # The time psi passes pi/2, from the equations of motion typed by hand
+    # (benchmarks/peers.py) integrated to 1e-11: the speed's zero, interpolated between
+    # grid samples 0.05 s apart, is within 1e-3 s of it (measured: 2e-4 s).
+    assert summary.first_reversal == pytest.approx(quarter_turn(validation_cases()[1]), abs=1e-3)
     # cos(psi) changes sign exactly when |psi| passes pi/2 (phi_dot > 0 after the start)
     assert summary.psi_quarter_turn == pytest.approx(summary.first_reversal, abs=1e-3)
     assert not summary.phi_dot_reverses
     assert np.all(run.x[1:, 5] > 0)
     assert summary.reversals == 1
     assert np.all(run.speed[run.t > summary.first_reversal] < 0)
+
+
+def quarter_turn(scenario, until=10.0):
+    """When |psi| first reaches pi/2 under the hand-typed equations, integrated piece by
+    piece between the input's edges with an event on the crossing."""
+    dynamics = peers.HandDynamics(scenario.params)
+    edges = scenario.inputs.breakpoints
+    cuts = np.concatenate([[0.0], edges[(edges > 0) & (edges < until)], [until]])
+
+    def crossing(_, x):
+        return abs(x[3]) - np.pi / 2
+
+    crossing.terminal = True
+    x = np.asarray(scenario.x0, dtype=float)
+    for start, end in itertools.pairwise(cuts):
+        u = scenario.inputs(start)
+        solution = solve_ivp(lambda _, x, u=u: dynamics.f(x, u), (start, end), x,
+                             method="DOP853", rtol=1e-11, atol=1e-12, events=crossing)  # fmt: skip
+        if solution.t_events[0].size:
+            return float(solution.t_events[0][0])
+        x = solution.y[:, -1]
+    raise AssertionError(f"psi does not reach pi/2 before {until} s")
 
 
 def test_reverse_torque_drives_backwards_without_reversing(runs):

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.stats import chi2, norm
 
 from agv import metrics, montecarlo
 
@@ -40,9 +41,12 @@ def test_nees_of_consistent_gaussian_errors_averages_to_the_dimension():
 def test_chi2_band_matches_the_tables():
     # chi-square with 6 dof: 2.5% and 97.5% quantiles 1.237 and 14.449 (standard tables).
     np.testing.assert_allclose(metrics.chi2_band(6, 1), [1.2373, 14.4494], atol=1e-4)
-    # The average of N runs narrows around the dof.
-    lower, upper = metrics.chi2_band(6, 500)
-    assert 5.2 < lower < 6 < upper < 6.8
+    # The average of N = 500 runs is chi2(3000) / 500; at 3000 dof the Wilson-Hilferty
+    # approximation k (1 - 2 / (9 k) + z sqrt(2 / (9 k)))^3 of the quantile is within
+    # 3e-7 of it (its error falls as 1 / k), so 1e-6 pins the band's dof and scaling.
+    k, z = 3000, norm.ppf([0.025, 0.975])
+    wilson_hilferty = k * (1 - 2 / (9 * k) + z * np.sqrt(2 / (9 * k))) ** 3 / 500
+    np.testing.assert_allclose(metrics.chi2_band(6, 500), wilson_hilferty, rtol=1e-6)
     with pytest.raises(ValueError, match="probability"):
         metrics.chi2_band(6, 10, probability=1.5)
 
@@ -103,10 +107,31 @@ def test_monte_carlo_does_not_depend_on_chunks_or_workers():
     smoothed = filters.rts(direct)
     np.testing.assert_allclose(one.errors["RTS"], metrics.errors(smoothed.x, batch.x), atol=1e-14)
     assert one.nis["RTS"] is None and one.nis["EKF"].shape == direct.events.nis.shape
-    np.testing.assert_allclose(one.nees_band(), metrics.chi2_band(6, 6))
+    # The band of the NEES averaged over 6 runs holds chi2(36) / 6 with 95 %, 2.5 % a side.
+    np.testing.assert_allclose(chi2.cdf(6 * one.nees_band(), 36), [0.025, 0.975], rtol=1e-9)
+    # The RMSE's band: the sigmas for which 6 MSE / sigma^2, chi2(6), is at 97.5 % and 2.5 %.
     band = one.rmse_band("EKF")
-    assert np.all(band[..., 0] <= one.rmse("EKF")) and np.all(one.rmse("EKF") <= band[..., 1])
-    assert 0.0 <= one.nis_inside("EKF") <= 1.0 and 0.0 <= one.nees_inside("UKF", 1.0) <= 1.0
+    mse = one.rmse("EKF")[..., None] ** 2
+    np.testing.assert_allclose(
+        chi2.cdf(6 * mse / band**2, 6), np.broadcast_to([0.975, 0.025], band.shape), rtol=1e-9
+    )
+
+
+def test_the_fractions_inside_the_bands_count_the_times_inside():
+    """Averages put inside or outside their bands by hand: the fractions are known."""
+    t = np.linspace(0.0, 1.0, 11)
+    nees = np.full((4, 11), 6.0)  # inside the band of 4 runs, chi2(24) / 4 in [3.1, 9.8]
+    nees[:, [2, 7, 8]] = 20.0
+    nis = np.ones((4, 5))  # one sample each: chi2(4) / 4 in [0.12, 2.79]
+    nis[:, 4] = 9.0
+    nis[:, 0] = 0.01
+    outcome = montecarlo.MonteCarlo(
+        None, 0, "fixed", t, np.zeros((4, 11, 6)), ("F",), {}, {}, {"F": nees}, {"F": nis},
+        {"F": np.ones((4, 5), int)}, {"F": np.linspace(0.0, 1.0, 5)}, {}, 0.0,
+    )  # fmt: skip
+    assert outcome.nees_inside("F") == pytest.approx(8 / 11)
+    assert outcome.nees_inside("F", after=0.65) == pytest.approx(2 / 4)
+    assert outcome.nis_inside("F") == pytest.approx(3 / 5)
 
 
 def test_monte_carlo_refuses_bad_arguments():

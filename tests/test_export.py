@@ -292,4 +292,4 @@ def test_matlab_sees_a_monte_carlo_result_as_structs_of_configurations(
     assert simple["nis"]["ekf"].shape == simple["dof"]["ekf"].shape
     assert simple["nis"]["rts"].size == 0  # a smoother has no innovations
     assert list(simple["names"]) == ["ekf", "rts", "gs3_ukf"]
-    assert simple["seconds"]["ekf"] > 0
+    assert simple["seconds"]["ekf"] == monte_carlo_result.seconds["ekf"]

@@ -36,10 +36,6 @@ TOLERANCE = 1e-12
 #: Relative tolerance of the covariances of each filter (see the module's docstring).
 COVARIANCE_TOLERANCE = {"ekf": 1e-12, "ukf": 1e-11}
 
-#: The unscented filter and smoother, once the package has them.
-UNSCENTED = getattr(filters, "ukf", None)
-needs_ukf = pytest.mark.skipif(UNSCENTED is None, reason="agv.filters has no ukf yet")
-
 
 def assert_same(
     x: NDArray,
@@ -67,7 +63,7 @@ def filter_and_smooth(name: str):
     """``(filter, smoother)`` by name: the EKF with RTS, or the UKF with URTS."""
     if name == "ekf":
         return filters.ekf, filters.rts
-    return UNSCENTED, filters.urts
+    return filters.ukf, filters.urts
 
 
 @pytest.fixture(scope="module")
@@ -88,9 +84,7 @@ def filtered_alone(case_runs):
     return filtered
 
 
-@pytest.mark.parametrize(
-    "name", ["ekf", pytest.param("ukf", marks=needs_ukf)], ids=["ekf+rts", "ukf+urts"]
-)
+@pytest.mark.parametrize("name", ["ekf", "ukf"], ids=["ekf+rts", "ukf+urts"])
 @pytest.mark.parametrize("timing", ["exact", "tick"])
 def test_a_batch_equals_its_runs_one_by_one(case_runs, filtered_alone, name, timing):
     run_filter, smooth = filter_and_smooth(name)
@@ -145,9 +139,7 @@ def grid_run():
     return agv.simulate(on_grid_scenario(), 7)
 
 
-@pytest.mark.parametrize(
-    "name", ["ekf", pytest.param("ukf", marks=needs_ukf)], ids=["ekf+rts", "ukf+urts"]
-)
+@pytest.mark.parametrize("name", ["ekf", "ukf"], ids=["ekf+rts", "ukf+urts"])
 @pytest.mark.parametrize("method", ["rk4", "euler"])
 def test_exact_timing_equals_tick_timing_when_everything_is_on_the_grid(grid_run, name, method):
     run_filter, smooth = filter_and_smooth(name)
@@ -166,7 +158,7 @@ def test_exact_timing_equals_tick_timing_when_everything_is_on_the_grid(grid_run
     assert_same(exact.x, exact.P, tick.x, tick.P, results["tick"].P)
 
 
-@pytest.mark.parametrize("name", ["ekf", pytest.param("ukf", marks=needs_ukf)], ids=["ekf", "ukf"])
+@pytest.mark.parametrize("name", ["ekf", "ukf"])
 def test_exact_and_tick_timing_differ_on_the_case_study(filtered_alone, name):
     exact, tick = (filtered_alone(name, timing, 0) for timing in ("exact", "tick"))
     assert np.abs(exact.x - tick.x).max() > 1e-3

@@ -109,10 +109,14 @@ def test_energy_balance_figure_draws_work_as_markers_over_the_energy():
 
 
 def test_variant_states_figure_marks_the_time_on_every_panel(run):
-    fig = plotting.variant_states_figure(run.t, {"derived": run.x, "report": run.x}, marker=1.5)
+    report = run.x + 1.0  # another path, so that a swapped label would show
+    fig = plotting.variant_states_figure(run.t, {"derived": run.x, "report": report}, marker=1.5)
     assert len(fig.axes) == 6
-    for ax in fig.axes:
+    for index, ax in enumerate(fig.axes):
         assert any(np.all(np.asarray(line.get_xdata()) == 1.5) for line in ax.get_lines())
+        drawn = {line.get_label(): line.get_ydata() for line in ax.get_lines()}
+        np.testing.assert_array_equal(drawn[plotting.VARIANT_LABELS["derived"]], run.x[:, index])
+        np.testing.assert_array_equal(drawn[plotting.VARIANT_LABELS["report"]], report[:, index])
     assert _legend_labels(fig.axes[0]) == list(plotting.VARIANT_LABELS.values())
 
 
@@ -143,13 +147,19 @@ def test_case_inputs_figure_zooms_on_the_pulse_edges(run):
 
 
 def test_case_path_figure_marks_the_target_and_cuts_the_early_panel(run):
-    runs = {"derived": run, "report": run}
+    report = simulate(replace(case_study(), duration=3.0), 1, variant="report")
+    runs = {"derived": run, "report": report}
     fig = plotting.case_path_figure(runs, target=(6.75, 4.81), early=1.0, instants=((2,), (0,)))
     whole, first = fig.axes
     stars = [line for line in whole.get_lines() if line.get_marker() == "*"]
     np.testing.assert_allclose(stars[0].get_xydata(), [[6.75, 4.81]])
-    derived_path = first.get_lines()[0]
-    np.testing.assert_array_equal(derived_path.get_xdata(), run.x[run.t <= 1.0, 0])
+    early = run.t <= 1.0
+    for ax, shown in ((whole, slice(None)), (first, early)):
+        paths = {line.get_label(): line.get_xydata() for line in ax.get_lines()}
+        for variant, drawn in runs.items():
+            np.testing.assert_array_equal(paths[plotting.VARIANT_LABELS[variant]],
+                                          drawn.x[shown, :2])  # fmt: skip
+    assert np.abs(report.x[:, :2] - run.x[:, :2]).max() > 1e-3  # the two paths differ
     assert "the report's end point" in _legend_labels(fig)
 
 
