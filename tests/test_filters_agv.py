@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
+from scipy.stats import chi2, norm
 
 import agv
-from agv import filters
+from agv import filters, metrics
 from agv.filters.gaussian import wrap
 from agv.measurements import Measurements
 
@@ -26,11 +27,27 @@ def run(simulated):
     return simulated.case_study(3)
 
 
+#: Seeds of the ensembles of the statistical tests: ENSEMBLES of RUNS runs each.
+ENSEMBLES, RUNS = 5, 20
+#: False-alarm probability of each statistical test over all its comparisons.
+FALSE_ALARM = 1e-3
+
+
 @pytest.fixture(scope="module")
 def batch(scenario):
-    """Seeds 0 to 19, integrated together (each within 1e-6 m of its single run)."""
-    batch = agv.simulate_batch(scenario, range(20), progress=False)
-    return [batch.run(i) for i in range(20)], batch.measurements, batch.x0_estimate
+    """Seeds 0 to 99, integrated together (each within 1e-6 m of its single run)."""
+    return agv.simulate_batch(scenario, range(ENSEMBLES * RUNS), progress=False)
+
+
+def first_runs(batch, count):
+    """The first ``count`` runs of ``batch``: their samples, starts and truths."""
+    measurements = batch.measurements
+    values = measurements.values[:count]
+    return (
+        Measurements(measurements.times, measurements.sensors, values),
+        batch.x0_estimate[:count],
+        batch.x[:count],
+    )
 
 
 def errors(estimate, truth):
@@ -77,25 +94,41 @@ def test_exact_timing_has_an_event_per_distinct_sample_time(scenario, run):
     ("estimator", "smoother"), [("ekf", "rts"), ("ukf", "urts")], ids=["rts", "urts"]
 )
 def test_over_twenty_seeds_smoothing_lowers_the_error(scenario, batch, estimator, smoother):
-    runs, measurements, starts = batch
+    measurements, starts, truth = first_runs(batch, RUNS)
     result = getattr(filters, estimator)(measurements, scenario, starts, **filters.PLAIN)
     smoothed = getattr(filters, smoother)(result)
-    truth = np.stack([r.x for r in runs])
     filtered_rmse = np.sqrt(np.mean(errors(result.x, truth) ** 2, axis=(0, 1)))
     smoothed_rmse = np.sqrt(np.mean(errors(smoothed.x, truth) ** 2, axis=(0, 1)))
     assert np.all(smoothed_rmse[:4] < filtered_rmse[:4]), (smoothed_rmse, filtered_rmse)
 
 
-def test_the_filters_converge_on_the_measured_states(scenario, batch):
-    """After the transient the errors are small against the sensors' own noise."""
-    runs, measurements, starts = batch
-    truth = np.stack([r.x for r in runs])
-    late = runs[0].t > 15
+@pytest.fixture(scope="module")
+def nees(scenario, batch):
+    """Each plain filter's NEES of every run of ``batch``, shape (runs, K + 1)."""
+    values = {}
     for estimator in (filters.ekf, filters.ukf):
-        error = errors(estimator(measurements, scenario, starts).x, truth)[:, late]
-        rmse = np.sqrt(np.mean(error**2, axis=(0, 1)))
-        assert rmse[0] < 0.01  # x, measured with sigma = 1 cm every 0.05 s
-        assert rmse[3] < 0.02  # psi, measured with sigma = 0.02 rad every 0.08 s
+        result = estimator(
+            batch.measurements, scenario, batch.x0_estimate, store="grid", **filters.PLAIN
+        )
+        values[estimator.__name__] = metrics.nees(errors(result.x, batch.x), result.P)
+    return values
+
+
+@pytest.mark.parametrize("estimator", ["ekf", "ukf"])
+@pytest.mark.parametrize("ensemble", range(ENSEMBLES))
+def test_after_the_transient_the_filters_are_consistent(batch, nees, estimator, ensemble):
+    """After 15 s the NEES averaged over 20 runs stays in its chi-square band at every grid
+    time. A consistent filter's average is chi2(6 N) / N; each of the 300 times is tested
+    at FALSE_ALARM / 300 (Bonferroni), so the test's false alarm is FALSE_ALARM at most.
+    Too large and too small are both wrong: R or Q mistuned by a factor of 100 either way
+    takes the average out of the band (Q x 100 to about 3.2, R x 100 to 2.9, Q / 100 and
+    R / 100 above 200), and so would a covariance that does not follow the errors."""
+    late = batch.t > 15
+    times = int(late.sum())
+    band = chi2.ppf([FALSE_ALARM / (2 * times), 1 - FALSE_ALARM / (2 * times)], 6 * RUNS) / RUNS
+    runs = slice(ensemble * RUNS, (ensemble + 1) * RUNS)
+    average = nees[estimator][runs, late].mean(axis=0)
+    assert np.all((average >= band[0]) & (average <= band[1])), (average.min(), average.max())
 
 
 def test_the_report_slips_change_the_estimate(scenario, run):
@@ -114,24 +147,63 @@ def test_the_report_slips_change_the_estimate(scenario, run):
     assert slipped.options.slips == ("ipy", "psi_dot")
 
 
-def test_the_gate_rejects_a_gross_outlier_and_reports_it(scenario, simulated):
-    # Seed 0: a run whose transient the gate lets through (on seed 3 it does not, and the
-    # gated EKF diverges: see the bad-data chapter).
-    run = simulated.case_study(0)
-    values = run.measurements.values.copy()
-    index = np.flatnonzero((run.measurements.sensors == "d_a") & (run.measurements.times > 20))[0]
-    values[index] += 3.0  # a 3 m reflection
-    spoiled = Measurements(run.measurements.times, run.measurements.sensors, values)
-    gated = filters.ekf(spoiled, scenario, run.x0_estimate, gate=0.999, components=1)
-    ungated = filters.ekf(spoiled, scenario, run.x0_estimate, **filters.PLAIN)
-    assert gated.events.rejected.sum() >= 1
-    j = np.flatnonzero(gated.events.time == run.measurements.times[index])[0]
+@pytest.fixture(scope="module")
+def spoiled(scenario, batch):
+    """The first ENSEMBLES runs with a 3 m reflection on the first range sample after 20 s,
+    filtered by the default filter (a gated Gaussian sum of 9) and by the plain one."""
+    measurements, starts, truth = first_runs(batch, ENSEMBLES)
+    index = np.flatnonzero((measurements.sensors == "d_a") & (measurements.times > 20))[0]
+    values = measurements.values.copy()
+    values[:, index] += 3.0
+    spoiled = Measurements(measurements.times, measurements.sensors, values)
+    gated = filters.ekf(spoiled, scenario, starts)
+    ungated = filters.ekf(spoiled, scenario, starts, **filters.PLAIN)
+    return measurements.times[index], truth, gated, ungated
+
+
+@pytest.mark.parametrize("run", range(ENSEMBLES))
+def test_the_gate_rejects_a_gross_outlier_and_reports_it(spoiled, run):
+    """The default's gate tests each sample against the mixture's predictive spread. (A
+    single gated EKF, ``components=1``, is no principled setting here: on some runs it is
+    overconfident through the reversal, its NEES in the hundreds from 5 to 7 s, and the
+    gate then locks it out of the good samples for the rest of the run; see below.)"""
+    time, truth, gated, ungated = spoiled
+    j = np.flatnonzero(gated.events.time == time)[0]
     column = list(gated.events.sensors[j]).index("d_a")
-    assert gated.events.rejected[j, column]
-    truth = run.x[run.t > 20]
-    gated_error = np.abs(gated.x[run.t > 20, 0] - truth[:, 0]).max()
-    ungated_error = np.abs(ungated.x[run.t > 20, 0] - truth[:, 0]).max()
+    assert gated.events.rejected[run, j, column]
+    # A 3 m reflection is 300 of the range's standard deviations: no other sample is
+    # rejected with it, and the rest of the run's samples are used (the gate's false
+    # alarm is 0.1 % a sample if the mixture is consistent; at most 1 % are allowed).
+    assert gated.events.rejected[run, j].sum() == 1
+    assert gated.events.rejected[run].sum() < 0.01 * gated.events.dof[run].sum()
+    after = gated.t > 20
+    gated_error = np.abs(gated.x[run, after, 0] - truth[run, after, 0]).max()
+    ungated_error = np.abs(ungated.x[run, after, 0] - truth[run, after, 0]).max()
     assert gated_error < ungated_error
+    # Every component of the mixture used the same samples.
+    components = gated.options.components
+    used = gated.components.events.used
+    used = used.reshape(-1, components, *used.shape[1:])[run]
+    assert np.all(used == used[:1])
+    # After 10 s the errors stay within the mixture's own spread: each of 3 states at
+    # each of 401 grid times within z standard deviations, z at FALSE_ALARM / (2 x 1203).
+    late = gated.t >= 10
+    error = errors(gated.x[run, late], truth[run, late])[:, :3]
+    std = np.sqrt(np.diagonal(gated.P[run, late], axis1=-2, axis2=-1)[:, :3])
+    z = norm.isf(FALSE_ALARM / (2 * error.size))
+    assert np.all(np.abs(error) <= z * std), np.max(np.abs(error) / std)
+
+
+def test_a_single_gated_ekf_locks_out_on_seed_3(scenario, run):
+    """The example of the bad-data chapter: on seed 3 the single EKF is overconfident
+    through the reversal (its NEES in the hundreds from 5 to 7 s), the gate rejects a good
+    position sample at 5.95 s, the error grows while the covariance does not, and from
+    then on nearly every position sample is rejected; the gated Gaussian sum uses them."""
+    single = filters.ekf(run.measurements, scenario, run.x0_estimate, gate=0.999, components=1)
+    rejected = single.events.rejected & (single.events.sensors == "x")
+    assert rejected.sum() > 0.5 * (run.measurements.sensors == "x").sum()
+    late = run.t > 10
+    assert np.max(np.abs(errors(single.x, run.x)[late, :2])) > 0.5  # metres
 
 
 @pytest.mark.parametrize(
@@ -181,20 +253,6 @@ def test_samples_outside_the_scenario_or_from_unknown_sensors_are_refused(scenar
     )  # fmt: skip
     with pytest.raises(ValueError, match="d_a"):
         filters.ekf(run.measurements, reduced, run.x0_estimate)
-
-
-def test_the_gate_of_a_gaussian_sum_decides_for_the_whole_mixture(scenario, run):
-    """On seed 3 the single gated EKF locks out good samples; the gated Gaussian sum, whose
-    gate tests each sample against the mixture's predictive spread, does not, and every
-    component uses the same samples."""
-    single = filters.ekf(run.measurements, scenario, run.x0_estimate, gate=0.999, components=1)
-    mixture = filters.ekf(run.measurements, scenario, run.x0_estimate, gate=0.999, components=9)
-    assert single.events.rejected.sum() > 100
-    assert mixture.events.rejected.sum() < 0.01 * len(run.measurements)
-    used = mixture.components.events.used.reshape(9, *mixture.components.events.used.shape[1:])
-    assert np.all(used == used[:1])
-    late = run.t > 10
-    assert np.max(np.abs(errors(mixture.x, run.x)[late, :3])) < 0.05
 
 
 @pytest.mark.parametrize("components", [1, 3])
