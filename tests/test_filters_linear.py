@@ -16,6 +16,7 @@ from linear_reference import (
     state_maps,
     use_times,
 )
+from scipy.stats import chi2
 
 from agv import filters
 from agv.measurements import Measurements
@@ -157,3 +158,67 @@ def test_a_gaussian_sum_weighs_its_components_by_their_exact_evidence(estimator,
     np.testing.assert_allclose(
         smoothed.x, np.einsum("c,ckn->kn", expected, np.array(smoothed_means)), rtol=1e-8, atol=1e-9
     )
+
+
+#: The gate's probability in the tests of its threshold, and that threshold: a sample is
+#: rejected when its squared innovation exceeds chi2.ppf(GATE, 1) innovation variances.
+GATE = 0.999
+THRESHOLD = chi2.ppf(GATE, 1)
+
+
+def samples_at_the_start(measurements, sensor, offset):
+    """The samples with every one at t = 0 on its prediction except ``sensor``'s, moved by
+    ``offset``; the mean of the prior is zero, so the prediction is zero."""
+    values = measurements.values.copy()
+    first = measurements.times == 0
+    values[first] = 0.0
+    values[first & (measurements.sensors == sensor)] = offset
+    return Measurements(measurements.times, measurements.sensors, values)
+
+
+@pytest.mark.parametrize("estimator", [filters.ekf, filters.ukf], ids=["ekf", "ukf"])
+@pytest.mark.parametrize(("factor", "inside"), [(1 - 1e-6, True), (1 + 1e-6, False)])
+def test_the_gate_is_at_its_threshold(estimator, factor, inside):
+    """A sample at (1 -+ 1e-6) times the threshold of its own innovation variance
+    ``S = c P0 c^T + r`` (the prior's, at t = 0) is used, or rejected."""
+    system, scenario, measurements, _ = linear_case()
+    row, variance = system.C["x"], scenario.sensor("x").variance
+    innovation_variance = row @ scenario.P0 @ row + variance
+    offset = np.sqrt(factor * THRESHOLD * innovation_variance)
+    spoiled = samples_at_the_start(measurements, "x", offset)
+    result = estimator(spoiled, scenario, np.zeros(6), system=system, gate=GATE, components=1)
+    column = list(result.events.sensors[0]).index("x")
+    assert result.events.used[0, column] == inside
+    assert result.events.rejected[0, column] == (not inside)
+    assert result.events.used[0].sum() == 3 + inside  # the other samples are on their mean
+
+
+@pytest.mark.parametrize("estimator", [filters.ekf, filters.ukf], ids=["ekf", "ukf"])
+@pytest.mark.parametrize(("factor", "inside"), [(1 - 1e-6, True), (1 + 1e-6, False)])
+def test_the_gate_of_a_gaussian_sum_is_at_the_threshold_of_the_mixtures_spread(
+    estimator, factor, inside
+):
+    """A Gaussian sum gates a sample against its predictive distribution, the mixture of
+    the components' ``N(c m_k, c P_k c^T + r)`` with the prior weights ``w_k``: mean
+    ``sum w_k c m_k`` and variance ``sum w_k (c P_k c^T + r + (c m_k - mean)^2)``. At
+    (1 -+ 1e-6) times the threshold of that variance every component uses the sample, or
+    none does; a gate on each component's own variance would reject it at 1 - 1e-6."""
+    system, scenario, measurements, _ = linear_case()
+    count = 3
+    means, weights, std = filters.mixture.split(count)
+    P0 = scenario.P0
+    direction = P0[:, 2] / P0[2, 2]
+    component_P0 = P0 - (1 - std**2) * P0[2, 2] * np.outer(direction, direction)
+    row, variance = system.C["d_a"], scenario.sensor("d_a").variance
+    predicted = np.sqrt(P0[2, 2]) * means * (row @ direction)
+    mixture_mean = weights @ predicted
+    own = row @ component_P0 @ row + variance
+    spread = weights @ (own + (predicted - mixture_mean) ** 2)
+    offset = mixture_mean + np.sqrt(factor * THRESHOLD * spread)
+    assert np.max(np.abs(offset - predicted) / np.sqrt(own)) > 1.01 * np.sqrt(THRESHOLD)
+    spoiled = samples_at_the_start(measurements, "d_a", offset)
+    result = estimator(spoiled, scenario, np.zeros(6), system=system, gate=GATE, components=count)
+    column = list(result.events.sensors[0]).index("d_a")
+    assert result.events.rejected[0, column] == (not inside)
+    used = result.components.events.used[:, 0, column]
+    assert used.shape == (count,) and np.all(used == inside)
