@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.optimize import least_squares
 from scipy.stats import chi2, norm
 
 import agv
@@ -70,8 +71,19 @@ def test_every_covariance_stays_symmetric_positive_definite(
     assert np.all(np.isfinite(result.x)) and np.all(np.isfinite(smoothed.x))
 
 
-def test_the_result_is_on_the_runs_grid(scenario, run):
-    result = filters.ekf(run.measurements, scenario, run.x0_estimate, **filters.PLAIN)
+@pytest.fixture(scope="module")
+def plain(scenario, run):
+    """The plain EKF of ``run``, one step and iterated (three Gauss-Newton steps)."""
+    return {
+        name: filters.ekf(
+            run.measurements, scenario, run.x0_estimate, iterations=iterations, **filters.PLAIN
+        )
+        for name, iterations in (("ekf", 1), ("iterated", 3))
+    }
+
+
+def test_the_result_is_on_the_runs_grid(run, plain):
+    result = plain["ekf"]
     np.testing.assert_array_equal(result.t, run.t)
     assert result.x.shape == run.x.shape and result.P.shape == (*run.x.shape, 6)
     # The estimate at a grid time is the filtered moment of that time's event.
@@ -80,8 +92,8 @@ def test_the_result_is_on_the_runs_grid(scenario, run):
     np.testing.assert_array_equal(result.x, events.filtered_mean[result.grid_events, :6])
 
 
-def test_exact_timing_has_an_event_per_distinct_sample_time(scenario, run):
-    exact = filters.ekf(run.measurements, scenario, run.x0_estimate, **filters.PLAIN)
+def test_exact_timing_has_an_event_per_distinct_sample_time(scenario, run, plain):
+    exact = plain["ekf"]
     tick = filters.ekf(run.measurements, scenario, run.x0_estimate, timing="tick", **filters.PLAIN)
     assert exact.events.time.size == np.union1d(run.t, run.measurements.times).size
     np.testing.assert_array_equal(tick.events.time, run.t)
@@ -145,6 +157,48 @@ def test_the_report_slips_change_the_estimate(scenario, run):
     )
     assert np.max(np.abs(plain.x - slipped.x)) > 1e-3
     assert slipped.options.slips == ("ipy", "psi_dot")
+
+
+def map_point(result, measurements, time):
+    """The minimiser of the one-step MAP cost at the event at ``time`` of ``result``,
+    ``J(x) = |x - m|^2_P / 2 + |z - h(x)|^2_R / 2`` with the event's predicted moments
+    (m, P) (the state's block of the augmented ones: the samples depend on x alone), found
+    by ``scipy.optimize.least_squares``; with the filtered mean and the prior's ``P``."""
+    j = np.flatnonzero(result.events.time == time)[0]
+    mean = result.events.predicted_mean[j, :6]
+    cov = result.events.predicted_cov[j, :6, :6]
+    chosen = np.flatnonzero(measurements.times == time)
+    sensors = measurements.sensors[chosen]
+    values = measurements.values[chosen]
+    std = np.sqrt([result.scenario.sensor(name).variance for name in sensors])
+    root = np.linalg.cholesky(cov)
+    angle = sensors == "psi"
+
+    def residuals(x):
+        misfit = values - agv.model.measure(x, sensors)
+        misfit[angle] = wrap(misfit[angle])
+        return np.concatenate([np.linalg.solve(root, x - mean), misfit / std])
+
+    solution = least_squares(residuals, mean, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    return solution.x, result.events.filtered_mean[j, :6], cov
+
+
+@pytest.mark.parametrize("time", [5.0, 6.0])
+def test_the_iterated_update_minimises_the_one_step_map_cost(run, plain, time):
+    """Three Gauss-Newton iterations (``iterations=3``) reach the MAP cost's minimiser to
+    1e-6 in the prior's metric at events with every sensor, where the one-step EKF's
+    update is more than 1e-4 from the minimiser of its own cost (measured: 4e-4 and 1e-2).
+    Gauss-Newton without a line search is not sure to get there in three steps: in the
+    first 3 s, with the vehicle within 0.5 m of the range's beacon, it does not (measured:
+    6e-4 at 0.4 s, 0.03 at 2.4 s)."""
+
+    def distance(a, b, cov):
+        return np.sqrt((a - b) @ np.linalg.solve(cov, a - b))
+
+    minimiser, updated, cov = map_point(plain["iterated"], run.measurements, time)
+    assert distance(updated, minimiser, cov) < 1e-6
+    minimiser, updated, cov = map_point(plain["ekf"], run.measurements, time)
+    assert distance(updated, minimiser, cov) > 1e-4
 
 
 @pytest.fixture(scope="module")

@@ -69,6 +69,18 @@ def test_smoothers_equal_the_batch_posterior_given_everything(case, estimator, s
     np.testing.assert_allclose(result.P, cov, rtol=1e-9, atol=1e-10)
 
 
+def test_the_iterated_ekf_is_the_kalman_filter_on_a_linear_model(case):
+    """With a linear h every relinearisation gives the same H and the residual
+    ``z - h(x_i) - H (x^- - x_i) = z - H x^-``: three iterations are one Kalman update."""
+    kalman = run(case, filters.ekf)
+    iterated = filters.ekf(*case["args"], timing=case["timing"], gate=None, components=1,
+                           system=case["system"], iterations=3)  # fmt: skip
+    assert iterated.name == "iekf" and iterated.options.iterations == 3
+    np.testing.assert_allclose(iterated.x, kalman.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(iterated.P, kalman.P, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(iterated.x, case["filtered"][0], rtol=1e-9, atol=1e-9)
+
+
 def test_the_reference_is_not_trivial(case):
     """The samples move the estimate: filtered and smoothed differ, and both from the prior."""
     filtered, smoothed = case["filtered"][0], case["smoothed"][0]
