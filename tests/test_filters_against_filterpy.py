@@ -20,16 +20,18 @@ only (filterpy inverts S and does not symmetrise); the measured differences are 
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
 import peers
 import pytest
+from filterpy.kalman import rts_smoother
 from numpy.typing import NDArray
 
 import agv
 from agv import model
-from agv.filters import PLAIN, FilterResult, build_timeline, ekf, ukf
+from agv.filters import PLAIN, FilterResult, ekf, rts, ukf
 from agv.simulation import Run
 
 TOLERANCE = 1e-9
@@ -74,6 +76,40 @@ def tick_steps(run: Run, values: NDArray[np.float64] | None = None) -> list[peer
     return steps
 
 
+def exact_steps(run: Run) -> list[peers.Step]:
+    """The exact-timing schedule, built from the run's sample times and its input's edges.
+
+    An event at every grid time and at every sample time (a sample within 1e-9 s of a grid
+    time is at it); the prediction into an event runs from the previous one, cut at the
+    edges of the nominal input inside it, each piece with the input at its start; a grid
+    time starts a step's fresh noise; each event uses the samples at its time.
+    """
+    scenario, measurements, grid = run.scenario, run.measurements, run.t
+    nearest = grid[np.abs(measurements.times[:, None] - grid).argmin(axis=1)]
+    times = np.where(np.abs(measurements.times - nearest) <= 1e-9, nearest, measurements.times)
+    edges = scenario.inputs.breakpoints
+    variance = {sensor.name: sensor.variance for sensor in scenario.sensors}
+    steps, previous = [], None
+    for time in np.union1d(grid, times):
+        pieces = ()
+        if previous is not None:
+            cuts = [previous, *edges[(edges > previous) & (edges < time)], time]
+            pieces = tuple((float(b - a), scenario.inputs(a)) for a, b in itertools.pairwise(cuts))
+        chosen = np.flatnonzero(times == time)
+        sensors = tuple(measurements.sensors[chosen].tolist())
+        steps.append(
+            peers.Step(
+                pieces=pieces,
+                fresh_noise=bool(np.isin(time, grid)),
+                sensors=sensors,
+                values=measurements.values[chosen],
+                variances=np.array([variance[name] for name in sensors]),
+            )
+        )
+        previous = time
+    return steps
+
+
 def assert_equal_on_grid(
     x: NDArray[np.float64], P: NDArray[np.float64], means: NDArray, covariances: NDArray
 ) -> None:
@@ -106,19 +142,57 @@ def test_the_schedule_uses_every_sample_once(run):
     assert sorted(steps[2].sensors) == sorted(("psi", "phi_dot", "x", "d_a"))
 
 
+def filterpy_rts(
+    run: Run,
+    peer: peers.PeerModel,
+    means: Array,
+    covariances: Array,
+    jacobians: Array,
+    noises: Array,
+) -> tuple[Array, Array]:
+    """filterpy's ``rts_smoother`` of the six-state peer's tick-timing run.
+
+    filterpy's smoother is the linear one: it predicts the mean as ``F_k x_k``. The EKF's
+    prediction is the model's, ``f(x_k) = F_k x_k + b_k``; in the coordinates
+    ``y_k = x_k - c_k`` with ``c_0 = 0``, ``c_(k+1) = f(x_k) - F_k (x_k - c_k)`` it is
+    ``F_k y_k`` exactly, so the smoother runs on ``y`` and ``c`` is added back.
+    """
+    offsets = np.zeros_like(means)
+    for k in range(1, len(means)):
+        step = run.t[k] - run.t[k - 1]
+        predicted = peer.step(means[k - 1], run.u_nominal[k - 1], np.zeros(2), step)
+        offsets[k] = predicted - jacobians[k] @ (means[k - 1] - offsets[k - 1])
+    smoothed, smoothed_cov, _, _ = rts_smoother(
+        means - offsets, covariances, jacobians[1:], noises[1:]
+    )
+    return smoothed + offsets, smoothed_cov
+
+
 @pytest.mark.parametrize("method", METHODS)
-def test_ekf_equals_filterpy_in_tick_timing(run, method):
+def test_ekf_and_rts_equal_filterpy_in_tick_timing(run, method):
+    """The filter, and the RTS smoother against filterpy's ``rts_smoother``: the states to
+    TOLERANCE, the smoothed covariances to TOLERANCE of the largest entry of the filtered
+    one at the same time (the smoothed ``P`` is a difference of terms of that size: see
+    tests/test_filter_batches_and_timing.py)."""
     scenario = run.scenario
     result = package_ekf(run, method=method)
-    means, covariances = peers.filterpy_ekf(
+    peer = peers.package_model(scenario.params, method)
+    means, covariances, jacobians, noises = peers.filterpy_ekf(
         tick_steps(run),
         run.x0_estimate,
         scenario.P0,
         scenario.input_noise_cov,
-        peers.package_model(scenario.params, method),
+        peer,
         augmented=False,
+        transitions=True,
     )
     assert_equal_on_grid(result.x, result.P, means, covariances)
+    smoothed = rts(result)
+    smoothed_mean, smoothed_cov = filterpy_rts(run, peer, means, covariances, jacobians, noises)
+    np.testing.assert_allclose(smoothed.x, smoothed_mean, rtol=0, atol=TOLERANCE)
+    scale = np.abs(covariances).max(axis=(1, 2), keepdims=True)
+    assert np.all(np.abs(smoothed.P - smoothed_cov) <= TOLERANCE * scale)
+    assert np.abs(smoothed.x - result.x).max() > 0.1  # the smoother moved the estimate
 
 
 def slipped_model(params: agv.VehicleParams, method: model.Method) -> peers.PeerModel:
@@ -184,14 +258,16 @@ def test_ekf_of_a_batch_equals_filterpy_run_by_run(scenario, run, simulated):
 
 
 def test_ekf_equals_filterpy_with_the_augmented_state_in_exact_timing(scenario, run):
-    # Here the steps come from the package's own timeline: what is checked is the
-    # filtering over it, with the step's noise in an eight-state filterpy EKF (the
-    # benchmark's peer), at every event, not only on the grid.
+    # The steps are built here from the samples and the input's edges (exact_steps), not
+    # taken from the package's timeline: equal estimates at every event check the
+    # timeline and the filtering over it, with the step's noise in an eight-state
+    # filterpy EKF (the benchmark's peer).
     result = ekf(run.measurements, scenario, run.x0_estimate, gate=None, components=1)
-    timeline = build_timeline(scenario, run.measurements, "exact")
-    assert len(timeline.events) > run.t.size
+    steps = exact_steps(run)
+    assert len(steps) > run.t.size
+    assert any(len(step.pieces) > 1 for step in steps)  # an edge inside an interval
     means, covariances = peers.filterpy_ekf(
-        peers.steps_from_timeline(timeline, run.measurements.values),
+        steps,
         run.x0_estimate,
         scenario.P0,
         scenario.input_noise_cov,
@@ -212,11 +288,7 @@ def test_the_hand_typed_model_equals_the_package(scenario):
 def test_ukf_equals_filterpy(run, timing):
     scenario = run.scenario
     result = ukf(run.measurements, scenario, run.x0_estimate, timing=timing, **PLAIN)
-    if timing == "tick":
-        steps = tick_steps(run)
-    else:
-        timeline = build_timeline(scenario, run.measurements, "exact")
-        steps = peers.steps_from_timeline(timeline, run.measurements.values)
+    steps = tick_steps(run) if timing == "tick" else exact_steps(run)
     means, covariances = peers.filterpy_ukf(
         steps,
         run.x0_estimate,
