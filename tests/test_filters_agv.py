@@ -143,6 +143,39 @@ def test_after_the_transient_the_filters_are_consistent(batch, nees, estimator, 
     assert np.all((average >= band[0]) & (average <= band[1])), (average.min(), average.max())
 
 
+#: The report's filter and the first step away from it, as the Monte Carlo chapter runs them.
+REPORTS = {
+    "listing": {**filters.REPORT, "slips": filters.SLIPS},
+    "configuration": dict(filters.REPORT),
+    "derived, Euler, tick": {**filters.REPORT, "variant": "derived"},
+}
+
+
+@pytest.fixture(scope="module")
+def reports_nees(scenario, batch):
+    """The averaged NEES from 5 s on of each of REPORTS, for each ensemble of ``batch``."""
+    after = batch.t >= 5
+    means = {}
+    for name, options in REPORTS.items():
+        result = filters.ekf(batch.measurements, scenario, batch.x0_estimate, store="grid",
+                             **options)  # fmt: skip
+        nees = metrics.nees(errors(result.x, batch.x), result.P)[:, after]
+        means[name] = nees.reshape(ENSEMBLES, RUNS, -1).mean(axis=(1, 2))
+    return means
+
+
+@pytest.mark.parametrize("name", REPORTS)
+def test_the_reports_filters_are_far_outside_the_nees_band(reports_nees, name):
+    """The Monte Carlo chapter's verdict on the report's filter, on five ensembles of 20
+    runs: from 5 s on the averaged NEES is more than ten times the upper end of its band
+    (7.6 for 20 runs; the time average of values inside the band cannot exceed it). The
+    listing's is more than 100 x 6, as the chapter says of it. Measured: about 3.6e5, 1.2e4
+    and 290."""
+    upper = metrics.chi2_band(6, RUNS)[1]
+    floor = 600 if name == "listing" else 10 * upper
+    assert np.all(reports_nees[name] > floor), reports_nees[name]
+
+
 def test_the_report_slips_change_the_estimate(scenario, run):
     plain = filters.ekf(
         run.measurements, scenario, run.x0_estimate, variant="report", **filters.PLAIN
