@@ -90,3 +90,21 @@ def test_energy_balance_separates_the_two_sets_of_equations():
     assert derived.largest_relative < 1e-12 and derived.final_relative < 1e-12
     assert printed.largest_relative > 1e-3
     assert derived.gained[0] == 0 and derived.work[0] == 0
+
+
+def test_against_the_noise_rk4_is_exact_euler_is_not_and_holding_the_input_is_worst(simulated):
+    """The case-study chapter's three claims, on its run (seed 0), against the noise's
+    one-step spread (its median over the run, per state): RK4's local error with the step
+    cut at the input's edges is under 0.1 of it in every state, Euler's above it in every
+    state, and holding the input over the two cut steps misses by over 5 spreads of the
+    steering rate there."""
+    run = simulated.case_study(0)
+    spread = motion.noise_spread(run)
+    errors = {method: motion.local_errors(run, method) for method in ("euler", "rk4")}
+    clean = ~errors["rk4"].cut
+    median = np.median(spread, axis=0)
+    largest = {m: np.abs(e.pieces[clean]).max(axis=0) / median for m, e in errors.items()}
+    assert np.all(largest["rk4"] < 0.1), largest["rk4"]
+    assert np.all(largest["euler"] > 1.0), largest["euler"]
+    cut = errors["rk4"].cut
+    assert np.all(np.abs(errors["rk4"].held[cut, 4]) > 5 * spread[cut, 4])

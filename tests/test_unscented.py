@@ -86,3 +86,14 @@ def test_bad_arguments_are_rejected(kwargs, match):
 def test_sigma_points_reject_a_mean_of_the_wrong_size():
     with pytest.raises(ValueError, match="mean"):
         sigma_points([0.0, 0.0], np.eye(2), unscented_weights(3))
+
+
+def test_the_report_texts_weights_are_the_standard_ones_with_beta_4_and_kappa_16():
+    """The UKF chapter's claim: lambda = alpha^2 (n + kappa) - n = 16 with alpha = 1 and
+    kappa = 16, and the text's central covariance weight lambda / (n + lambda) + 4 is
+    the standard one's with 1 - alpha^2 + beta = 4."""
+    text = unscented_weights(8, form="report-text")
+    standard = unscented_weights(8, 1.0, 4.0, 16.0)
+    assert text.lam == standard.lam
+    np.testing.assert_allclose(text.mean, standard.mean, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(text.covariance, standard.covariance, rtol=0, atol=1e-15)
