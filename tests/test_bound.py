@@ -69,8 +69,8 @@ def test_the_bound_lies_below_every_filters_mean_squared_error_on_prior_truths(
     each grid time, state and filter (601 x 6 x 2 = 7212), at a = FALSE_ALARM / 7212
     (Bonferroni): the whole test raises a false alarm with probability FALSE_ALARM at most.
     The other side has no theorem on this ensemble: the filters are not efficient here (the
-    MSE is 3 to 300 times the bound after 15 s), so a bound too small cannot be told from
-    the filters' own loss; the linear model above pins the bound both ways.
+    MSE after 15 s is, in the median, 3 to 360 times the bound), so a bound too small
+    cannot be told from the filters' own loss; the linear model above pins it both ways.
     """
     bound, errors = prior_truths
     runs = slice(ensemble * RUNS, (ensemble + 1) * RUNS)

@@ -248,8 +248,8 @@ def spoiled(scenario, batch):
     return measurements.times[index], truth, gated, ungated
 
 
-@pytest.mark.parametrize("run", range(ENSEMBLES))
-def test_the_gate_rejects_a_gross_outlier_and_reports_it(spoiled, run):
+@pytest.mark.parametrize("index", range(ENSEMBLES))
+def test_the_gate_rejects_a_gross_outlier_and_reports_it(spoiled, index):
     """The default's gate tests each sample against the mixture's predictive spread. (A
     single gated EKF, ``components=1``, is no principled setting here: on some runs it is
     overconfident through the reversal, its NEES in the hundreds from 5 to 7 s, and the
@@ -257,26 +257,26 @@ def test_the_gate_rejects_a_gross_outlier_and_reports_it(spoiled, run):
     time, truth, gated, ungated = spoiled
     j = np.flatnonzero(gated.events.time == time)[0]
     column = list(gated.events.sensors[j]).index("d_a")
-    assert gated.events.rejected[run, j, column]
+    assert gated.events.rejected[index, j, column]
     # A 3 m reflection is 300 of the range's standard deviations: no other sample is
     # rejected with it, and the rest of the run's samples are used (the gate's false
     # alarm is 0.1 % a sample if the mixture is consistent; at most 1 % are allowed).
-    assert gated.events.rejected[run, j].sum() == 1
-    assert gated.events.rejected[run].sum() < 0.01 * gated.events.dof[run].sum()
+    assert gated.events.rejected[index, j].sum() == 1
+    assert gated.events.rejected[index].sum() < 0.01 * gated.events.dof[index].sum()
     after = gated.t > 20
-    gated_error = np.abs(gated.x[run, after, 0] - truth[run, after, 0]).max()
-    ungated_error = np.abs(ungated.x[run, after, 0] - truth[run, after, 0]).max()
+    gated_error = np.abs(gated.x[index, after, 0] - truth[index, after, 0]).max()
+    ungated_error = np.abs(ungated.x[index, after, 0] - truth[index, after, 0]).max()
     assert gated_error < ungated_error
     # Every component of the mixture used the same samples.
     components = gated.options.components
     used = gated.components.events.used
-    used = used.reshape(-1, components, *used.shape[1:])[run]
+    used = used.reshape(-1, components, *used.shape[1:])[index]
     assert np.all(used == used[:1])
     # After 10 s the errors stay within the mixture's own spread: each of 3 states at
     # each of 401 grid times within z standard deviations, z at FALSE_ALARM / (2 x 1203).
     late = gated.t >= 10
-    error = errors(gated.x[run, late], truth[run, late])[:, :3]
-    std = np.sqrt(np.diagonal(gated.P[run, late], axis1=-2, axis2=-1)[:, :3])
+    error = errors(gated.x[index, late], truth[index, late])[:, :3]
+    std = np.sqrt(np.diagonal(gated.P[index, late], axis1=-2, axis2=-1)[:, :3])
     z = norm.isf(FALSE_ALARM / (2 * error.size))
     assert np.all(np.abs(error) <= z * std), np.max(np.abs(error) / std)
 
