@@ -7,8 +7,10 @@ timeline with the input noise carried in an augmented eight-state vector; the pe
 package's public f, F, D, h and H, on a schedule built here from the run alone. Equal
 estimates mean the timeline, the augmentation, the stacked updates, the angle wrapping
 and the Joseph form are all what the report's scheme says they are. The same holds with
-the report's two slips, for a batch, and with the augmented state over the exact
-timeline. The UKF must agree in the same way with filterpy's ``UnscentedKalmanFilter``
+the report's two slips, for a batch, and with the augmented state in exact timing, on an
+exact schedule also built here from the sample times and the input's edges alone; and
+the RTS smoother agrees with filterpy's ``rts_smoother`` in tick timing. The UKF must
+agree in the same way with filterpy's ``UnscentedKalmanFilter``
 (``MerweScaledSigmaPoints``, the augmented state, sigma points through
 ``agv.model.discrete_step`` one by one), in both timings.
 
