@@ -20,10 +20,12 @@ A stored row is a block of ``BLOCK`` Monte Carlo runs: block ``b`` holds runs
 ``agv.montecarlo.monte_carlo(scenario, ..., 500, 12, start="prior")``'s run ``i`` (seed
 ``SeedSequence(12, spawn_key=(i,))``). All ten blocks are computed in one call, so the
 500 truths are integrated as one batch, as the chapter's Monte Carlo did before it was
-stored. The test recomputes block 0 alone: its 50 truths, integrated without the other
-450, share other steps of the integrator (tolerances 1e-9), which moves the filters'
-errors by about 1e-9 m; ``rtol`` 1e-6 with ``atol`` 1e-9 covers that, and a change of any
-setting or of the filters' code moves them far more.
+stored. The test recomputes block 0 alone (about 15 s CPU): its 50 truths, integrated
+without the other 450, share other steps of the integrator (tolerances 1e-9). Measured,
+that moves the squared-error sums by at most 3e-11 of their value and the final errors by
+at most 1e-13 m (3e-9 of those above 1e-6 m); ``rtol`` 1e-6 with ``atol`` 1e-9 leaves room
+for another machine's rounding, carried through 900 filter steps, while a change of a
+setting or of the filters' code moves them by far more.
 """
 
 import numpy as np
