@@ -94,6 +94,8 @@ sphinx:
   # Drops sphinx-thebe's CDN loader from every page (Jupyter Book always loads thebe).
   local_extensions:
     offline_assets: tools/
+    # Alt text from the caption where a figure has none, and a link to the full-size image.
+    figure_links: tools/
   config:
     # Notebook execution: fail the build on the first error.
     nb_execution_raise_on_error: true
@@ -113,6 +115,9 @@ sphinx:
     math_numfig: true
     numfig: true
     html_show_copyright: true
+    # The book's changes to the theme: contrast and small screens (book/_static/screen.css).
+    html_static_path: [book/_static]
+    html_css_files: [screen.css]
     # No remote fonts or scripts from the theme.
     html_theme_options:
       search_bar_text: "Search this book..."

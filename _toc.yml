@@ -12,6 +12,7 @@ parts:
   - caption: The estimators
     numbered: true
     chapters:
+      - file: notebooks/04-kalman
       - file: notebooks/05-ekf
       - file: notebooks/06-rts
       - file: notebooks/07-ukf
@@ -27,4 +28,6 @@ parts:
       - file: book/checks
       - file: book/notation
       - file: book/datasheets
+      - file: book/math-tools
+      - file: book/running
       - file: book/bibliography

@@ -13,8 +13,10 @@ from typing import Any
 __version__ = "0.1.0"
 
 _MODULES = (
+    "aisle",
     "bound",
     "codegen",
+    "conditioning",
     "export",
     "faults",
     "filters",

@@ -3,7 +3,8 @@
 Call :func:`use_book_style` once at the top of a chapter; then build figures with
 :func:`new_figure` and the drawing functions, which take an axes and return it, so that a
 chapter can combine them freely. The functions live in one module per part of the book
-(:mod:`agv.plotting.vehicle` for the model chapters, :mod:`agv.plotting.estimation`
+(:mod:`agv.plotting.vehicle` for the model chapters, :mod:`agv.plotting.kalman` for the
+Gaussian conditioning behind every Kalman filter, :mod:`agv.plotting.estimation`
 for the estimators' errors and paths, :mod:`agv.plotting.filtering` for how the filters
 work: their timelines, innovations and settings, :mod:`agv.plotting.comparison` for the
 unscented transform and the comparison of the estimators, :mod:`agv.plotting.consistency`
@@ -22,6 +23,8 @@ from agv.plotting.estimation import *  # noqa: F403
 from agv.plotting.estimation import __all__ as _estimation_names
 from agv.plotting.filtering import *  # noqa: F403
 from agv.plotting.filtering import __all__ as _filtering_names
+from agv.plotting.kalman import *  # noqa: F403
+from agv.plotting.kalman import __all__ as _kalman_names
 from agv.plotting.robustness import *  # noqa: F403
 from agv.plotting.robustness import __all__ as _robustness_names
 from agv.plotting.style import *  # noqa: F403
@@ -32,6 +35,7 @@ from agv.plotting.vehicle import __all__ as _vehicle_names
 __all__ = [
     *_style_names,
     *_vehicle_names,
+    *_kalman_names,
     *_estimation_names,
     *_filtering_names,
     *_comparison_names,
