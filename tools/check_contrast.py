@@ -59,6 +59,10 @@ PROBE = r"""
     for (let i = layers.length - 1; i >= 0; i--) base = blend(layers[i], base);
     return base;
   }
+  // Colours change with a transition when the scheme is switched: measure the end state.
+  const still = document.createElement('style');
+  still.textContent = '* { transition: none !important; }';
+  document.head.appendChild(still);
   const hasText = e => [...e.childNodes].some(t => t.nodeType === 3 && t.textContent.trim());
   const out = [];
   for (const theme of ['light', 'dark']) {
