@@ -96,6 +96,8 @@ sphinx:
     offline_assets: tools/
     # Alt text from the caption where a figure has none, and a link to the full-size image.
     figure_links: tools/
+    # No test markers in the code a reader sees, no exponent notation in the prose.
+    reader_view: tools/
   config:
     # Notebook execution: fail the build on the first error.
     nb_execution_raise_on_error: true
