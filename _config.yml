@@ -117,6 +117,8 @@ sphinx:
     math_numfig: true
     numfig: true
     html_show_copyright: true
+    # Every figure carries its own :alt: text (tools/figure_links.py warns otherwise).
+    figure_alt_required: true
     # The book's changes to the theme: contrast and small screens (book/_static/screen.css).
     html_static_path: [book/_static]
     html_css_files: [screen.css]

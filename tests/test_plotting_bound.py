@@ -118,6 +118,10 @@ def test_sign_scatter_figure_draws_one_panel_per_estimator_and_time():
     assert first.get_xlabel() == "$y$ [m]" and first.get_ylabel() == r"$\hat y$ [m]"
     mirror = _lines(first, r"$\hat y = -y$")[0]
     assert mirror.get_ydata()[0] == -mirror.get_xdata()[0]
+    # One legend above the panels, off the data.
+    assert all(ax.get_legend() is None for ax in figure.axes)
+    labels = [text.get_text() for text in figure.legends[0].get_texts()]
+    assert labels == [r"$\hat y = y$", r"$\hat y = -y$", "runs"]
     with pytest.raises(ValueError, match="truth"):
         plotting.sign_scatter_figure(t, truth[:, :2], estimates, times=(1.0,))
     plt.close(figure)

@@ -82,7 +82,9 @@ def test_consistency_figure_draws_the_nees_and_the_nis_per_sample_in_their_bands
     nis_band = nis_ax.collections[0].get_paths()[0].vertices[:, 1]
     expected = chi2.ppf([0.025, 0.975], 2 * RUNS) / RUNS / 2
     np.testing.assert_allclose([nis_band.min(), nis_band.max()], expected)
-    labels = [text.get_text() for text in nees_ax.get_legend().get_texts()]
+    # One legend for both panels, above them, off the data.
+    assert nees_ax.get_legend() is None and nis_ax.get_legend() is None
+    labels = [text.get_text() for text in figure.legends[0].get_texts()]
     assert labels == [f"95 % band, {RUNS} runs", "EKF", "report's"]
     assert nis_ax.get_xlabel() == "time [s]" and nis_ax.get_ylabel()
     plt.close(figure)

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
 from agv import metrics
-from agv.plotting.style import COLORS, STATE_LABELS, new_figure
+from agv.plotting.style import COLORS, STATE_LABELS, legend_above, new_figure
 
 __all__ = [
     "bound_figure",
@@ -284,7 +284,7 @@ def sign_scatter_figure(
             ax.set_aspect("equal")
             ax.set_xlabel(r"$y$ [m]")
         row[0].set_ylabel(r"$\hat y$ [m]")
-    axes[0, 0].legend(loc="upper left", fontsize=6)
+    legend_above(figure, axes[0], markerscale=4.0)
     return figure
 
 

@@ -31,7 +31,7 @@ from agv.filters.mixture import effective_size
 from agv.metrics import chi2_band, rmse
 from agv.montecarlo import MonteCarlo
 from agv.plotting.comparison import label_rmse_panels
-from agv.plotting.style import COLORS, STATE_LABELS, new_figure
+from agv.plotting.style import COLORS, STATE_LABELS, legend_above, new_figure
 
 __all__ = [
     "components_figure",
@@ -193,8 +193,7 @@ def consistency_figure(
     if nis:
         plot_average_nis(axes[1, 0], entries)
         axes[0, 0].set_xlabel("")
-    for ax in axes[:, 0]:
-        ax.legend(loc="upper right", fontsize=7, ncols=2, markerscale=6)
+    legend_above(figure, axes[:, 0], markerscale=6.0)
     if until is not None:
         axes[0, 0].set_xlim(0.0, until)
     return figure

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 from agv.conditioning import gaussian_density
 from agv.plotting.comparison import plot_covariance_ellipse
 from agv.plotting.estimation import ERROR_LABELS
-from agv.plotting.style import COLORS, STATE_LABELS, new_figure
+from agv.plotting.style import COLORS, STATE_LABELS, legend_above, new_figure
 
 __all__ = [
     "approximation_figure",
@@ -40,23 +40,6 @@ BELIEF_COLORS = {
 }
 #: The colours of the two approximations and of the exact answer.
 APPROXIMATION_COLORS = {"EKF": COLORS["ekf"], "UKF": COLORS["ukf"], "exact": COLORS["truth"]}
-
-
-def _legend_above(figure: Figure, axes: Sequence[Axes]) -> None:
-    """One legend above the panels with every distinct entry of ``axes``.
-
-    The "outside" placement needs the constrained layout, which the book's style sets;
-    it is set here too, so that the legend never lands on the data.
-    """
-    figure.set_layout_engine("constrained")
-    entries: dict[str, object] = {}
-    for ax in axes:
-        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
-            entries.setdefault(label, handle)
-    figure.legend(
-        list(entries.values()), list(entries), loc="outside upper center",
-        ncols=min(4, len(entries)), frameon=False,
-    )  # fmt: skip
 
 
 def _density_axis(ax: Axes, label: str, unit: str) -> None:
@@ -135,7 +118,7 @@ def conditioning_figure(
             x, gaussian_density(x, m, variance), color=BELIEF_COLORS[name], label=label[name]
         )
     _density_axis(densities, labels[0], density_unit)
-    _legend_above(figure, [joint, densities])
+    legend_above(figure, [joint, densities])
     return figure
 
 
@@ -179,7 +162,7 @@ def linear_errors_figure(
         ax.axhline(0.0, color="0.5", lw=0.6)
         ax.set_ylabel(ERROR_LABELS[state])
     axes[-1, 0].set_xlabel("time [s]")
-    _legend_above(figure, axes[:, 0])
+    legend_above(figure, axes[:, 0])
     return figure
 
 
@@ -209,7 +192,7 @@ def spread_figure(
         name, unit = STATE_LABELS[state].split(" ")
         ax.set_ylabel(rf"std. dev. of {name} {unit}")
     axes[-1, 0].set_xlabel("time [s]")
-    _legend_above(figure, axes[:, 0])
+    legend_above(figure, axes[:, 0])
     return figure
 
 
@@ -267,5 +250,5 @@ def approximation_figure(
         )  # fmt: skip
     densities.axvline(truth, color="0.35", lw=0.8, ls=":", label="true $x$")
     _density_axis(densities, labels[0], "1/m")
-    _legend_above(figure, [joint, densities])
+    legend_above(figure, [joint, densities])
     return figure

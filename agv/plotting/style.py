@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 
 import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 __all__ = [
@@ -18,6 +20,7 @@ __all__ = [
     "VARIANT_LABELS",
     "figure_png",
     "glue_figure",
+    "legend_above",
     "new_figure",
     "use_book_style",
 ]
@@ -142,6 +145,23 @@ def new_figure(
         squeeze=False,
     )
     return figure, axes
+
+
+def legend_above(figure: Figure, axes: Sequence[Axes], *, markerscale: float = 1.0) -> None:
+    """One legend above the panels, off the data, with every distinct entry of ``axes``.
+
+    The "outside" placement needs the constrained layout, which the book's style sets;
+    it is set here too, so that the legend never lands on the data.
+    """
+    figure.set_layout_engine("constrained")
+    entries: dict[str, object] = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            entries.setdefault(label, handle)
+    figure.legend(
+        list(entries.values()), list(entries), loc="outside upper center",
+        ncols=min(4, len(entries)), frameon=False, markerscale=markerscale,
+    )  # fmt: skip
 
 
 def glue_figure(name: str, figure: Figure) -> None:
