@@ -120,3 +120,8 @@ def test_markdown_table_has_one_number_per_cell():
     assert lines[3] == "| UKF | tick | 2.0 | 3.0 |"
     with pytest.raises(ValueError, match="cells"):
         plotting.markdown_table(["a", "b"], {"row": [1.0, 2.0]})
+
+
+def test_markdown_table_writes_its_numbers_with_a_function_when_given_one():
+    table = plotting.markdown_table(["run", "x"], {"0": [0.5], "1": [np.nan]}, fmt="{:.0%}".format)
+    assert table.splitlines()[2:] == ["| 0 | 50% |", "| 1 | never |"]

@@ -155,14 +155,20 @@ def test_mixture_weights_figure_counts_the_components_that_carry_weight():
         plotting.mixture_weights_figure(time, weights[0])
 
 
+def test_late_rmse_table_has_one_row_per_configuration(result):
+    entries = {"report's": (result, "report"), "RTS": (result, "rts")}
+    header, rule, report, _ = plotting.late_rmse_table(entries, late=0.2).splitlines()
+    assert header.split(" | ")[1] == "$x$ [mm]" and len(header.split(" | ")) == 7
+    cells = [cell.strip() for cell in report.strip("|").split("|")]
+    assert cells[:2] == ["report's", "100"]  # 10 sigma of 10 mm, in mm
+    assert len(rule.split("|")) == len(header.split("|"))
+
+
 def test_consistency_table_has_one_row_per_configuration(result):
     entries = {"report's": (result, "report"), "RTS": (result, "rts")}
-    table = plotting.consistency_table(entries, late=0.2, after=0.2)
-    header, rule, report, rts = table.splitlines()
-    assert header.split(" | ")[2] == "$x$ [mm]"
+    header, rule, report, rts = plotting.consistency_table(entries, after=0.2).splitlines()
     cells = [cell.strip() for cell in report.strip("|").split("|")]
-    assert cells[:3] == ["report's", str(RUNS), "100"]  # 10 sigma of 10 mm, in mm
-    assert cells[-5:] == ["600", "0.0", "0.0", "0.0", "5.0"]
+    assert cells == ["report's", str(RUNS), "600", "0.0", "0.0", "0.0", "5.0"]
     assert rts.strip("| ").split(" | ")[-2] == "-"  # a smoother has no NIS
     assert len(rule.split("|")) == len(header.split("|"))
     assert header.split(" | ")[-3] == "after 0.2 s"

@@ -12,7 +12,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -302,7 +302,7 @@ def markdown_table(
     header: Sequence[str],
     rows: Mapping[str | tuple[str, ...], Sequence[float]],
     *,
-    fmt: str = ".2f",
+    fmt: str | Callable[[float], str] = ".2f",
     missing: str = "never",
 ) -> str:
     """Rows of numbers as a Markdown table, one number per cell.
@@ -313,15 +313,16 @@ def markdown_table(
         Column titles: first those of the row labels, then one per number.
     rows : mapping of label (a string or a tuple of strings) to numbers
         Each row's label cells and its numbers.
-    fmt : str
-        Format spec of the numbers.
+    fmt : str or callable
+        Format spec of the numbers, or a function that writes one.
     missing : str
         What a NaN cell shows.
     """
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for label, values in rows.items():
         cells = [label] if isinstance(label, str) else list(label)
-        cells += [missing if np.isnan(value) else format(value, fmt) for value in values]
+        write = fmt if callable(fmt) else (lambda value: format(value, fmt))
+        cells += [missing if np.isnan(value) else write(value) for value in values]
         if len(cells) != len(header):
             raise ValueError(f"row {label!r} has {len(cells)} cells for {len(header)} columns")
         lines.append("| " + " | ".join(cells) + " |")

@@ -12,7 +12,8 @@ that one figure can set configurations of several results side by side. In the o
   entry, which shows which states a filter is over-confident about, and when;
 * :func:`components_figure`: measures of a Gaussian-sum filter against its number of
   components, and :func:`mixture_weights_figure`: how many of them count, against time;
-* :func:`consistency_table`: one row of numbers per entry, as Markdown.
+* :func:`late_rmse_table`, :func:`consistency_table`: one row of numbers per entry, as
+  Markdown (the errors after the transient; the consistency and the cost).
 
 An entry's colour is ``COLORS[name]`` if the book has one for its name (``ekf``, ``ukf``,
 ...), else the next colour of matplotlib's cycle that no other entry of the figure has.
@@ -30,13 +31,14 @@ from numpy.typing import ArrayLike
 from agv.filters.mixture import effective_size
 from agv.metrics import chi2_band, rmse
 from agv.montecarlo import MonteCarlo
-from agv.plotting.comparison import label_rmse_panels
+from agv.plotting.comparison import label_rmse_panels, markdown_table
 from agv.plotting.style import COLORS, STATE_LABELS, legend_above, new_figure
 
 __all__ = [
     "components_figure",
     "consistency_figure",
     "consistency_table",
+    "late_rmse_table",
     "mixture_weights_figure",
     "monte_carlo_rmse_figure",
     "normalised_errors_figure",
@@ -348,45 +350,57 @@ def mixture_weights_figure(
     return figure
 
 
-def consistency_table(entries: Entries, *, late: float = 10.0, after: float = 5.0) -> str:
-    """One Markdown row per entry: its RMSE after ``late`` per state, in thousandths of the
-    states' units, its mean NEES over the run, the fractions of grid steps with the
-    averaged NEES in its band (over the run and from ``after`` on), the fraction of
-    updates with the averaged NIS in its band, and its CPU time per run; each number with
-    two significant digits.
+def late_rmse_table(entries: Entries, *, late: float = 10.0) -> str:
+    """One Markdown row per entry: its RMSE after ``late`` per state, pooled over the runs,
+    in thousandths of the states' units, each with two significant digits.
 
     Parameters
     ----------
     entries : mapping of label to (MonteCarlo, name)
         The configurations, in the table's order, with their labels.
-    late, after : float
-        Times, s.
+    late : float
+        Time, s.
     """
     _check(entries)
-    header = ["configuration", "runs", *(_milli(label) for label in STATE_LABELS)]
-    header += ["mean NEES", "NEES in band", f"after {after:g} s", "NIS in band", "CPU [ms/run]"]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for label, (result, name) in entries.items():
-        shown = result.t >= late
-        rms = 1e3 * rmse(result.errors[name][:, shown], axis=(0, 1))
-        nis = result.nis_inside(name) if result.nis[name] is not None else np.nan
-        values = [
-            *rms,
+    header = ["configuration", *(_milli(label) for label in STATE_LABELS)]
+    rows = {
+        label: 1e3 * rmse(result.errors[name][:, result.t >= late], axis=(0, 1))
+        for label, (result, name) in entries.items()
+    }
+    return markdown_table(header, rows, fmt=_significant, missing="-")
+
+
+def consistency_table(entries: Entries, *, after: float = 5.0) -> str:
+    """One Markdown row per entry: its runs, its mean NEES over the run, the fractions of
+    grid steps with the averaged NEES in its band (over the run and from ``after`` on), the
+    fraction of updates with the averaged NIS in its band, and its CPU time per run; each
+    number with two significant digits.
+
+    Parameters
+    ----------
+    entries : mapping of label to (MonteCarlo, name)
+        The configurations, in the table's order, with their labels.
+    after : float
+        Time, s.
+    """
+    _check(entries)
+    header = ["configuration", "runs", "mean NEES", "NEES in band", f"after {after:g} s"]
+    header += ["NIS in band", "CPU [ms/run]"]
+    rows = {
+        (label, str(result.runs)): [
             np.mean(result.average_nees(name)),
             result.nees_inside(name),
             result.nees_inside(name, after=after),
-            nis,
+            result.nis_inside(name) if result.nis[name] is not None else np.nan,
             1e3 * result.seconds[name],
         ]
-        cells = [label, str(result.runs), *(_significant(value) for value in values)]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        for label, (result, name) in entries.items()
+    }
+    return markdown_table(header, rows, fmt=_significant, missing="-")
 
 
 def _significant(value: float, digits: int = 2) -> str:
-    """A number with ``digits`` significant digits, never in exponent form; "-" for NaN."""
-    if np.isnan(value):
-        return "-"
+    """A number with ``digits`` significant digits, never in exponent form."""
     text = np.format_float_positional(
         float(value), precision=digits, unique=False, fractional=False, trim="k"
     )
