@@ -54,3 +54,10 @@ def test_a_cell_that_only_mentions_the_marker_later_is_left_alone():
     block = nodes.literal_block(source, source)
     reader_view.clean_page(None, page(block), "test")
     assert block.astext() == source
+
+
+def test_a_text_node_that_has_lost_its_parent_is_left_alone():
+    paragraph = nodes.paragraph("", "", nodes.Text("2.0e-03 m"))
+    paragraph.children[0].parent = None  # as another transform may leave a node
+    reader_view.clean_page(None, page(paragraph), "test")
+    assert paragraph.astext() == "2.0e-03 m"

@@ -65,7 +65,7 @@ def clean_page(app: Sphinx, doctree: nodes.document, docname: str) -> None:
             block.rawsource = cleaned
             block.children = [nodes.Text(cleaned)]
     for text in list(doctree.findall(nodes.Text)):
-        if not EXPONENT_NUMBER.search(text) or not _is_prose(text):
+        if text.parent is None or not EXPONENT_NUMBER.search(text) or not _is_prose(text):
             continue
         text.parent.replace(text, nodes.Text(readable_numbers(str(text))))
 
