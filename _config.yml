@@ -94,6 +94,10 @@ sphinx:
   # Drops sphinx-thebe's CDN loader from every page (Jupyter Book always loads thebe).
   local_extensions:
     offline_assets: tools/
+    # Alt text from the caption where a figure has none, and a link to the full-size image.
+    figure_links: tools/
+    # No test markers in the code a reader sees, no exponent notation in the prose.
+    reader_view: tools/
   config:
     # Notebook execution: fail the build on the first error.
     nb_execution_raise_on_error: true
@@ -113,6 +117,11 @@ sphinx:
     math_numfig: true
     numfig: true
     html_show_copyright: true
+    # Every figure carries its own :alt: text (tools/figure_links.py warns otherwise).
+    figure_alt_required: true
+    # The book's changes to the theme: contrast and small screens (book/_static/screen.css).
+    html_static_path: [book/_static]
+    html_css_files: [screen.css]
     # No remote fonts or scripts from the theme.
     html_theme_options:
       search_bar_text: "Search this book..."
