@@ -320,7 +320,7 @@ def run(
         "atol": tolerance(meta)[1],
         "chunk": chunk,
         "workers": workers,
-        "cpu_seconds": round(_cpu_seconds() - started_cpu, 1),
+        "cpu_seconds": round(_cpu_seconds() - started_cpu, 3),
         "wall_seconds": round(time.perf_counter() - started_wall, 1),
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         **_provenance(),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import textwrap
+import time
 
 import numpy as np
 import pytest
@@ -55,7 +56,9 @@ def test_every_stored_study_recomputes_its_check_runs():
 def folder(tmp_path_factory):
     path = tmp_path_factory.mktemp("studies")
     (path / "small.py").write_text(textwrap.dedent(SMALL), encoding="utf-8")
+    started = time.process_time()
     studies.run("small", directory=path, progress=False, report=lambda line: None)
+    (path / "cpu_seconds.txt").write_text(repr(time.process_time() - started), encoding="utf-8")
     return path
 
 
@@ -68,7 +71,10 @@ def test_a_study_stores_every_run_with_how_it_was_made(folder):
     assert meta["seed"] == 11 and meta["scenario"] == "case study, 0.3 s"
     assert meta["check_runs"] == [0, 2, 4]
     assert meta["agv_version"] == agv.__version__ and meta["numpy"] == np.__version__
-    assert len(meta["script_sha256"]) == 64 and meta["cpu_seconds"] > 0
+    assert len(meta["script_sha256"]) == 64
+    # The recorded CPU time is the run's own (to the millisecond), measured around it here too.
+    measured = float((folder / "cpu_seconds.txt").read_text(encoding="utf-8"))
+    assert 0 < meta["cpu_seconds"] <= measured + 0.002
     assert meta["arrays"]["end"] == {"shape": [5, 6], "dtype": "float64"}
 
 
