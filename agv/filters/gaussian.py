@@ -104,8 +104,10 @@ def correct(
         From the update's gate (:mod:`agv.filters.gate`).
     joseph_H : numpy.ndarray, shape (R, k, n), optional
         The EKF's ``H``: the covariance is then updated in Joseph form,
-        ``(I - K H) P (I - K H)^T + K R K^T``, which stays symmetric positive definite
-        in floating point; without it (UKF) ``P - K S K^T``.
+        ``(I - K H) P (I - K H)^T + K R K^T``, positive semi-definite for any gain in exact
+        arithmetic and far more robust to round-off than ``P - K S K^T`` (which the UKF,
+        without ``H``, uses); in floating point it can still lose definiteness when ``P`` is
+        nearly singular.
 
     Returns
     -------
