@@ -32,6 +32,7 @@ _MODULES = (
     "robustness",
     "scenario",
     "simulation",
+    "statistics",
     "studies",
     "symbolic",
     "unscented",

@@ -89,16 +89,23 @@ def use_times(scenario, measurements, tick):
     return grid[np.searchsorted(grid, measurements.times - 1e-12)]
 
 
+def parameter_prior_cov(scenario):
+    """Prior covariance of ``theta = (x_0, w_0, ..., w_(K-1))``: ``blockdiag(P0, Q, ..., Q)``."""
+    steps = scenario.grid.size - 1
+    cov = np.zeros((6 + 2 * steps,) * 2)
+    cov[:6, :6] = scenario.P0
+    for k in range(steps):
+        cov[6 + 2 * k : 8 + 2 * k, 6 + 2 * k : 8 + 2 * k] = scenario.input_noise_cov
+    return cov
+
+
 def batch_posterior(system, scenario, measurements, x0, maps, use_time, up_to):
     """Posterior mean and covariance of x at time ``up_to`` (a grid time) given the
     samples used by then; ``up_to=None``: at every grid time given every sample."""
     grid = scenario.grid
     steps = grid.size - 1
     prior_mean = np.concatenate([x0, np.zeros(2 * steps)])
-    prior_cov = np.zeros((prior_mean.size,) * 2)
-    prior_cov[:6, :6] = scenario.P0
-    for k in range(steps):
-        prior_cov[6 + 2 * k : 8 + 2 * k, 6 + 2 * k : 8 + 2 * k] = scenario.input_noise_cov
+    prior_cov = parameter_prior_cov(scenario)
     variance = {s.name: s.variance for s in scenario.sensors}
     keep = ~np.isnan(measurements.values)
     if up_to is not None:
@@ -126,10 +133,7 @@ def marginal_log_likelihood(system, scenario, measurements, x0, maps):
     """``log p(z)`` of all samples under the batch model: z ~ N(G mu + g, G Sigma G^T + R)."""
     steps = scenario.grid.size - 1
     mean = np.concatenate([x0, np.zeros(2 * steps)])
-    cov = np.zeros((mean.size,) * 2)
-    cov[:6, :6] = scenario.P0
-    for k in range(steps):
-        cov[6 + 2 * k : 8 + 2 * k, 6 + 2 * k : 8 + 2 * k] = scenario.input_noise_cov
+    cov = parameter_prior_cov(scenario)
     rows, offsets, noise = [], [], []
     for i in range(len(measurements)):
         M, c = maps[float(measurements.times[i])]
@@ -143,3 +147,36 @@ def marginal_log_likelihood(system, scenario, measurements, x0, maps):
     _, log_det = np.linalg.slogdet(predicted_cov)
     quadratic = residual @ np.linalg.solve(predicted_cov, residual)
     return -0.5 * (quadratic + log_det + residual.size * np.log(2 * np.pi))
+
+
+def prior_ensemble(system, scenario, layout, runs, seed):
+    """Runs of the linear case with everything drawn from the filters' own model.
+
+    The parameter ``theta = (x_0, w_0, ..., w_(K-1))`` of each run is drawn from its prior
+    (``x_0 ~ N(x0, P0)``, each step's input noise ``~ N(0, Q)``), the states follow from the
+    exact maps of :func:`state_maps`, and each sample of ``layout`` (its times and sensors)
+    is its sensor's row times the state plus noise of its sensor's variance. A filter that
+    starts at ``x0`` with ``P0`` is then the exact posterior of every run.
+
+    Returns
+    -------
+    truth : numpy.ndarray, shape (runs, K + 1, 6)
+        The states at the grid times.
+    measurements : Measurements
+        A batch of ``runs`` runs on ``layout``'s times and sensors.
+    """
+    grid = scenario.grid
+    maps = state_maps(system, scenario, np.union1d(grid, layout.times), tick=False)
+    cov = parameter_prior_cov(scenario)
+    rng = np.random.default_rng(seed)
+    theta = rng.standard_normal((runs, cov.shape[0])) @ np.linalg.cholesky(cov).T
+    theta[:, :6] += scenario.x0
+
+    def states(times):
+        return np.stack([theta @ maps[float(t)][0].T + maps[float(t)][1] for t in times], axis=1)
+
+    rows = np.array([system.C[name] for name in layout.sensors])
+    std = np.sqrt([scenario.sensor(name).variance for name in layout.sensors])
+    values = np.einsum("ij,rij->ri", rows, states(layout.times))
+    values += std * rng.standard_normal(values.shape)
+    return states(grid), Measurements(layout.times, layout.sensors, values)
