@@ -8,7 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from agv import plotting
+from agv import plotting, statistics
 
 
 def test_covariance_ellipse_has_the_axes_of_the_covariance():
@@ -125,3 +125,24 @@ def test_markdown_table_has_one_number_per_cell():
 def test_markdown_table_writes_its_numbers_with_a_function_when_given_one():
     table = plotting.markdown_table(["run", "x"], {"0": [0.5], "1": [np.nan]}, fmt="{:.0%}".format)
     assert table.splitlines()[2:] == ["| 0 | 50% |", "| 1 | never |"]
+
+
+def test_paired_table_puts_each_comparison_in_its_column_in_the_tables_unit():
+    # Differences known by hand: the mean -2 mm, the median -3 mm, b lower in one run of five.
+    b = np.zeros(5)
+    a = np.array([-0.003, -0.004, -0.003, 0.001, -0.001])
+    one = statistics.paired_comparison(a, b)
+    other = statistics.paired_comparison(-a, b)
+    table = plotting.paired_table({"fixed": one, "prior": other}, ("UKF", "EKF"))
+    rows = {line.split(" | ")[0].strip("| "): line.split(" | ")[1:] for line in table.splitlines()}
+    assert table.splitlines()[0] == "| | fixed | prior |"
+    assert rows["runs"] == ["5", "5 |"]
+    assert rows["UKF lower in"] == ["4", "1 |"]
+    assert rows["mean of UKF − EKF [mm]"] == ["−2.0", "2.0 |"]
+    assert rows["median of UKF − EKF [mm]"] == ["−3.0", "3.0 |"]
+    cell = rows["its 95 % interval (t) [mm]"][0].replace("−", "-")
+    low, high = (float(v) for v in cell.strip("[]").split(","))
+    assert low == pytest.approx(1e3 * one.mean_low, abs=0.05)
+    assert high == pytest.approx(1e3 * one.mean_high, abs=0.05)
+    with pytest.raises(ValueError, match="comparisons"):
+        plotting.paired_table({}, ("UKF", "EKF"))

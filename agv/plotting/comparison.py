@@ -7,7 +7,8 @@
 * :func:`rmse_over_time_figure`: the RMSE over runs against time, per state, for several estimators;
 * :func:`paired_figure`: one metric of two estimators seed by seed, in several
   configurations;
-* :func:`markdown_table`: rows of numbers as a Markdown table.
+* :func:`markdown_table`: rows of numbers as a Markdown table;
+* :func:`paired_table`: paired comparisons of two estimators, one column per ensemble.
 """
 
 from __future__ import annotations
@@ -22,12 +23,15 @@ from numpy.typing import ArrayLike
 
 from agv.metrics import rmse
 from agv.plotting.style import COLORS, STATE_LABELS, new_figure
+from agv.prose import readable
+from agv.statistics import PairedComparison
 
 __all__ = [
     "angle_mean_figure",
     "label_rmse_panels",
     "markdown_table",
     "paired_figure",
+    "paired_table",
     "plot_covariance_ellipse",
     "rmse_over_time_figure",
     "transform_figure",
@@ -326,4 +330,54 @@ def markdown_table(
         if len(cells) != len(header):
             raise ValueError(f"row {label!r} has {len(cells)} cells for {len(header)} columns")
         lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def paired_table(
+    comparisons: Mapping[str, PairedComparison],
+    labels: tuple[str, str],
+    *,
+    scale: float = 1e3,
+    unit: str = "mm",
+) -> str:
+    """Paired comparisons of two estimators as a Markdown table, one column per comparison.
+
+    Parameters
+    ----------
+    comparisons : mapping of str to agv.statistics.PairedComparison
+        Column title (an ensemble, a configuration) to the comparison of ``a - b`` there.
+    labels : (str, str)
+        The names of ``a`` and ``b``.
+    scale : float
+        Factor from the compared values' unit to ``unit`` (1e3: m to mm).
+    unit : str
+        The unit of the differences in the table.
+    """
+    if not comparisons:
+        raise ValueError("comparisons must hold at least one comparison")
+    first, second = labels
+    share = f"{100 * next(iter(comparisons.values())).probability:g} %"
+
+    def signed(value: float) -> str:  # a true minus sign, as the prose writes it
+        return f"{scale * value:.1f}".replace("-", "−")
+
+    def interval(low: float, high: float) -> str:
+        return f"[{signed(low)}, {signed(high)}]"
+
+    rows = {
+        "runs": lambda c: f"{c.runs:,}",
+        f"{first} lower in": lambda c: f"{c.a_better:,}",
+        f"mean of {first} − {second} [{unit}]": lambda c: signed(c.mean),
+        f"its {share} interval (t) [{unit}]": lambda c: interval(c.mean_low, c.mean_high),
+        "paired t test, p": lambda c: readable(c.mean_p),
+        f"median of {first} − {second} [{unit}]": lambda c: signed(c.median),
+        f"its {share} interval (order statistics) [{unit}]": lambda c: interval(
+            c.median_low, c.median_high
+        ),
+        "sign test, p": lambda c: readable(c.sign_p),
+        "Wilcoxon signed-rank test, p": lambda c: readable(c.wilcoxon_p),
+    }
+    lines = ["| | " + " | ".join(comparisons) + " |", "|" + "---|" * (len(comparisons) + 1)]
+    for label, write in rows.items():
+        lines.append(f"| {label} | " + " | ".join(write(c) for c in comparisons.values()) + " |")
     return "\n".join(lines)
