@@ -12,7 +12,7 @@ extended and unscented filters replace it by a Gaussian with approximately its f
 moments, by linearising ``h`` at the mean (:func:`linearised_joint`) or from sigma points
 (:func:`unscented_joint`), before conditioning it the same way. For a scalar state,
 :func:`grid_posterior` computes the exact posterior density by Bayes' rule on a grid, to
-compare.
+compare, and :func:`grid_divergence` how far a Gaussian is from it.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from agv.unscented import UnscentedWeights, sigma_points, unscented_weights
 __all__ = [
     "condition",
     "gaussian_density",
+    "grid_divergence",
     "grid_posterior",
     "linear_joint",
     "linearised_joint",
@@ -256,3 +257,41 @@ def grid_posterior(
     )
     density = np.exp(log_density - log_density.max())
     return density / np.trapezoid(density, grid)
+
+
+def grid_divergence(grid: ArrayLike, density: ArrayLike, mean: float, variance: float) -> float:
+    """The Kullback-Leibler divergence of ``N(mean, variance)`` from a density on a grid.
+
+    ``KL(p || q) = integral of p log(p / q)``, with ``p`` the density given at the grid
+    points (as :func:`grid_posterior` returns it) and ``q`` the Gaussian, by the
+    trapezoidal rule; points where ``p`` is zero add nothing. It is zero only when the two
+    agree, and among Gaussians ``q`` it is smallest for the one with ``p``'s own mean and
+    variance.
+
+    Parameters
+    ----------
+    grid : array_like, shape (k,)
+        Increasing values of ``x`` that cover ``p``.
+    density : array_like, shape (k,)
+        Non-negative values of ``p`` at ``grid``, integrating to one over it.
+    mean, variance : float
+        Of the Gaussian ``q``; ``variance`` positive.
+
+    Returns
+    -------
+    float
+        In nats.
+    """
+    grid = np.asarray(grid, dtype=float)
+    density = np.asarray(density, dtype=float)
+    if grid.ndim != 1 or grid.size < 3 or np.any(np.diff(grid) <= 0):
+        raise ValueError("grid must be a 1-D increasing array of at least 3 points")
+    if density.shape != grid.shape or np.any(density < 0):
+        raise ValueError("density must be non-negative, with one value per grid point")
+    if not variance > 0:
+        raise ValueError(f"variance must be positive, got {variance}")
+    log_q = -0.5 * (grid - mean) ** 2 / variance - 0.5 * np.log(2 * np.pi * variance)
+    positive = density > 0
+    integrand = np.zeros_like(grid)
+    integrand[positive] = density[positive] * (np.log(density[positive]) - log_q[positive])
+    return float(np.trapezoid(integrand, grid))

@@ -138,3 +138,36 @@ def test_the_grid_posterior_of_a_linear_measurement_is_the_gaussian_conditional(
         conditioning.grid_posterior(grid[::-1], prior_mean, prior_var, np.abs, R, z)
     with pytest.raises(ValueError, match="noise_variance"):
         conditioning.grid_posterior(grid, prior_mean, prior_var, np.abs, 0.0, z)
+
+
+def test_the_grid_divergence_of_two_gaussians_is_the_closed_form():
+    # KL(N(m1, s1^2) || N(m2, s2^2)) = log(s2 / s1) + (s1^2 + (m1 - m2)^2) / (2 s2^2) - 1/2
+    grid = np.linspace(-6.0, 6.0, 6001)
+    for (m1, s1), (m2, s2) in (((0.0, 0.5), (0.3, 1.2)), ((0.4, 1.0), (-0.2, 0.4))):
+        p = conditioning.gaussian_density(grid, m1, s1**2)
+        expected = np.log(s2 / s1) + (s1**2 + (m1 - m2) ** 2) / (2 * s2**2) - 0.5
+        assert conditioning.grid_divergence(grid, p, m2, s2**2) == pytest.approx(expected, rel=1e-6)
+        assert conditioning.grid_divergence(grid, p, m1, s1**2) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_grid_divergence_is_smallest_for_the_density_s_own_moments():
+    # A density with two peaks: the Gaussian with its mean and variance beats shifted and
+    # rescaled ones, and a zero of the density adds nothing.
+    grid = np.linspace(-4.0, 4.0, 4001)
+    p = conditioning.gaussian_density(grid, -1.0, 0.2) + conditioning.gaussian_density(
+        grid, 1.0, 0.2
+    )
+    p[np.abs(grid) > 3.5] = 0.0
+    p /= np.trapezoid(p, grid)
+    mean = np.trapezoid(grid * p, grid)
+    var = np.trapezoid((grid - mean) ** 2 * p, grid)
+    best = conditioning.grid_divergence(grid, p, mean, var)
+    assert np.isfinite(best) and best > 0
+    for other in ((mean + 0.2, var), (mean, 0.7 * var), (mean, 1.4 * var)):
+        assert conditioning.grid_divergence(grid, p, *other) > best
+    with pytest.raises(ValueError, match="variance"):
+        conditioning.grid_divergence(grid, p, mean, 0.0)
+    with pytest.raises(ValueError, match="density"):
+        conditioning.grid_divergence(grid, -p, mean, var)
+    with pytest.raises(ValueError, match="grid"):
+        conditioning.grid_divergence(grid[::-1], p, mean, var)
