@@ -168,7 +168,20 @@ def test_consistency_table_has_one_row_per_configuration(result):
     entries = {"report's": (result, "report"), "RTS": (result, "rts")}
     header, rule, report, rts = plotting.consistency_table(entries, after=0.2).splitlines()
     cells = [cell.strip() for cell in report.strip("|").split("|")]
-    assert cells == ["report's", str(RUNS), "600", "0.0", "0.0", "0.0", "5.0"]
+    assert cells == ["report's", str(RUNS), "600", "0", "0", "0", "5.0"]  # never in band
     assert rts.strip("| ").split(" | ")[-2] == "-"  # a smoother has no NIS
     assert len(rule.split("|")) == len(header.split("|"))
-    assert header.split(" | ")[-3] == "after 0.2 s"
+    assert header.split(" | ")[-3] == "after 0.2 s [%]"
+
+
+def test_table_numbers_have_two_significant_digits_and_thousands_separators():
+    significant = plotting.consistency._significant
+    assert [significant(v) for v in (0.0, 0.0067, 0.46, 6.14, 240.4, 13042.0, 298765.0)] == [
+        "0",
+        "0.0067",
+        "0.46",
+        "6.1",
+        "240",
+        "13,000",
+        "300,000",
+    ]

@@ -373,8 +373,8 @@ def late_rmse_table(entries: Entries, *, late: float = 10.0) -> str:
 def consistency_table(entries: Entries, *, after: float = 5.0) -> str:
     """One Markdown row per entry: its runs, its mean NEES over the run, the fractions of
     grid steps with the averaged NEES in its band (over the run and from ``after`` on), the
-    fraction of updates with the averaged NIS in its band, and its CPU time per run; each
-    number with two significant digits.
+    fraction of updates with the averaged NIS in its band (the fractions in per cent), and
+    its CPU time per run; each number with two significant digits.
 
     Parameters
     ----------
@@ -384,14 +384,14 @@ def consistency_table(entries: Entries, *, after: float = 5.0) -> str:
         Time, s.
     """
     _check(entries)
-    header = ["configuration", "runs", "mean NEES", "NEES in band", f"after {after:g} s"]
-    header += ["NIS in band", "CPU [ms/run]"]
+    header = ["configuration", "runs", "mean NEES", "NEES in band [%]"]
+    header += [f"after {after:g} s [%]", "NIS in band [%]", "CPU [ms/run]"]
     rows = {
-        (label, str(result.runs)): [
+        (label, f"{result.runs:,d}"): [
             np.mean(result.average_nees(name)),
-            result.nees_inside(name),
-            result.nees_inside(name, after=after),
-            result.nis_inside(name) if result.nis[name] is not None else np.nan,
+            100 * result.nees_inside(name),
+            100 * result.nees_inside(name, after=after),
+            100 * result.nis_inside(name) if result.nis[name] is not None else np.nan,
             1e3 * result.seconds[name],
         ]
         for label, (result, name) in entries.items()
@@ -400,11 +400,16 @@ def consistency_table(entries: Entries, *, after: float = 5.0) -> str:
 
 
 def _significant(value: float, digits: int = 2) -> str:
-    """A number with ``digits`` significant digits, never in exponent form."""
+    """A number with ``digits`` significant digits, never in exponent form, with thousands
+    separators from 1,000 on; zero is ``0``."""
+    if value == 0:
+        return "0"
     text = np.format_float_positional(
         float(value), precision=digits, unique=False, fractional=False, trim="k"
-    )
-    return text.rstrip(".")
+    ).rstrip(".")
+    if abs(value) >= 1000:
+        return f"{float(text):,.0f}"
+    return text
 
 
 def _milli(label: str) -> str:
