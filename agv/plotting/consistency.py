@@ -317,7 +317,7 @@ def mixture_weights_figure(
     height: float = 3.0,
 ) -> Figure:
     """How many components of a Gaussian sum count, against time: the effective number
-    ``1 / sum_c w_c^2`` over runs, its median and a quantile band.
+    ``1 / sum_l w_l^2`` over runs, its median and a quantile band.
 
     Parameters
     ----------
@@ -344,7 +344,7 @@ def mixture_weights_figure(
     ax.plot(time, np.median(effective, axis=0), color="C0", label="median")
     ax.axhline(weights.shape[1], color="0.5", lw=0.8, ls=":", label=f"$n_c$ = {weights.shape[1]}")
     ax.set_xlabel("time [s]")
-    ax.set_ylabel(r"effective components $1/\sum_c w_c^2$")
+    ax.set_ylabel(r"effective components $1/\sum_\ell w_\ell^2$")
     ax.set_ylim(0.0, weights.shape[1] + 0.5)
     ax.legend(loc="upper right", fontsize=8)
     return figure
