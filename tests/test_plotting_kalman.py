@@ -80,3 +80,34 @@ def test_the_approximation_figure_shows_the_exact_posterior_and_each_gaussian():
     assert labels == ["exact", "EKF's posterior", "UKF's posterior", "true $x$"]
     assert legend_outside_the_axes(figure)
     plt.close(figure)
+
+
+def test_the_approximation_figure_draws_centimetres_and_labels_its_ellipses():
+    grid = np.linspace(-0.2, 0.2, 401)
+    exact = conditioning.gaussian_density(grid, 0.0, 1e-3)
+    joints = {"EKF": ([0.0, 0.0], np.eye(2) * 1e-3), "UKF": ([0.0, 0.01], np.eye(2) * 2e-3)}
+    figure = plotting.approximation_figure(
+        np.zeros((10, 2)), joints, 0.01, grid, exact,
+        {"EKF": (0.0, 1e-3), "UKF": (0.01, 2e-3)}, truth=-0.04,
+    )  # fmt: skip
+    joint_ax, density_ax = figure.axes
+    # Drawn in cm, the densities (in 1/cm) still integrate to one.
+    x, y = density_ax.get_lines()[0].get_data()
+    assert x.max() == pytest.approx(20.0) and np.trapezoid(y, x) == pytest.approx(1.0, abs=1e-3)
+    assert "[cm]" in density_ax.get_xlabel() and "[1/cm]" in density_ax.get_ylabel()
+    # Each 2-sigma ellipse carries its label (no mean marker), 2 * sqrt(1e-3) m wide in cm.
+    ellipses = {patch.get_label(): patch for patch in joint_ax.patches}
+    assert set(ellipses) == {"EKF's Gaussian, 2$\\sigma$", "UKF's Gaussian, 2$\\sigma$"}
+    assert ellipses["EKF's Gaussian, 2$\\sigma$"].width == pytest.approx(400 * np.sqrt(1e-3))
+    (measured,) = [ln for ln in joint_ax.get_lines() if ln.get_label() == "measured $z$"]
+    np.testing.assert_allclose(measured.get_ydata(), [1.0, 1.0])
+    plt.close(figure)
+
+
+def test_a_line_marker_at_the_ellipse_s_mean_is_drawn_in_its_colour():
+    figure, ax = plt.subplots()
+    plotting.plot_covariance_ellipse(ax, [0.0, 0.0], np.eye(2), color="C1", marker="+", label="a")
+    plotting.plot_covariance_ellipse(ax, [1.0, 0.0], np.eye(2), color="C2", marker="o", label="b")
+    plus, dot = ax.get_lines()
+    assert plus.get_markeredgecolor() == "C1" and dot.get_markeredgecolor() == "white"
+    plt.close(figure)

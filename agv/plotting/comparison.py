@@ -17,6 +17,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.markers import MarkerStyle
 from matplotlib.patches import Ellipse
 from numpy.typing import ArrayLike
 
@@ -68,9 +69,10 @@ def plot_covariance_ellipse(
     color, linestyle
         For the ellipse and the mean's marker.
     label : str, optional
-        The legend's label, given to the mean's marker.
+        The legend's label, given to the mean's marker, or to the ellipse if ``marker`` is
+        empty.
     marker : str
-        The mean's marker.
+        The mean's marker; empty for none.
 
     Returns
     -------
@@ -88,11 +90,15 @@ def plot_covariance_ellipse(
     angle = np.degrees(np.arctan2(eigenvectors[1, 1], eigenvectors[0, 1]))
     width, height = 2 * sigmas * np.sqrt(eigenvalues[::-1])
     ellipse = Ellipse(
-        tuple(mean), width, height, angle=angle, fill=False, color=color, lw=1.4, ls=linestyle
-    )
+        tuple(mean), width, height, angle=angle, fill=False, color=color, lw=1.4, ls=linestyle,
+        label=None if marker else label,
+    )  # fmt: skip
     ax.add_patch(ellipse)
-    # The label goes with the mean's marker, so that the legend shows marker and colour.
-    ax.plot(*mean, marker, color=color, ms=8, mew=1.0, mec="white", zorder=5, label=label)
+    if marker:
+        # The label goes with the mean's marker, so that the legend shows marker and colour.
+        # A filled marker is outlined in white; a line marker (+, x) is drawn in the colour.
+        edge = "white" if MarkerStyle(marker).is_filled() else color
+        ax.plot(*mean, marker, color=color, ms=8, mew=1.0, mec=edge, zorder=5, label=label)
     return ellipse
 
 

@@ -60,6 +60,7 @@ def conditioning_figure(
     measurement: tuple[float, float],
     *,
     labels: tuple[str, str] = (r"wheel speed $\dot\varphi$ [rad/s]", r"gyroscope's $z$ [rad/s]"),
+    symbol: str = r"\dot\varphi",
     density_unit: str = "s/rad",
     height: float = 3.4,
 ) -> Figure:
@@ -82,6 +83,8 @@ def conditioning_figure(
         What the sample alone says of ``x`` (for ``z = x + v``: ``(z, R)``).
     labels : (str, str)
         Axis labels of ``x`` and ``z``, with units.
+    symbol : str
+        The TeX symbol of ``x``, for the legend.
     density_unit : str
         The unit of a density of ``x``, the inverse of its unit.
     """
@@ -99,7 +102,7 @@ def conditioning_figure(
     slope = cov[0, 1] / cov[1, 1]
     joint.plot(
         mean[0] + slope * (z_values - mean[1]), z_values, color=BELIEF_COLORS["posterior"],
-        lw=0.9, ls=":", label=r"mean of $x$ given $z$",
+        lw=0.9, ls=":", label=rf"mean of ${symbol}$ given $z$",
     )  # fmt: skip
     joint.axhline(z, color=BELIEF_COLORS["measurement"], lw=1.0, label=r"measured $z$")
     joint.plot(posterior[0], z, "o", color=BELIEF_COLORS["posterior"], ms=5, label="posterior")
@@ -205,7 +208,9 @@ def approximation_figure(
     posteriors: Mapping[str, tuple[float, float]],
     truth: float,
     *,
-    labels: tuple[str, str] = (r"position $x$ [m]", r"range $\rho$ read [m]"),
+    labels: tuple[str, str] = (r"position $x$ [cm]", r"range $\rho$ read [cm]"),
+    scale: float = 100.0,
+    density_unit: str = "1/cm",
     height: float = 3.4,
 ) -> Figure:
     """Two Gaussian stand-ins for a non-Gaussian joint, and what conditioning them gives.
@@ -225,8 +230,15 @@ def approximation_figure(
     posteriors : mapping of label to (mean, variance)
     truth : float
         The true ``x``.
+    labels : (str, str)
+        Axis labels of ``x`` and ``z``, with the units they are drawn in.
+    scale : float
+        The drawn unit per unit of the data (100: data in metres, drawn in centimetres);
+        the densities are divided by it.
+    density_unit : str
+        The unit of a density of ``x`` as drawn.
     """
-    samples = np.asarray(samples, dtype=float)
+    samples = scale * np.asarray(samples, dtype=float)
     figure, axes = new_figure(1, 2, height=height)
     joint, densities = axes[0]
     joint.plot(
@@ -235,20 +247,25 @@ def approximation_figure(
     )  # fmt: skip
     for label, (mean, cov) in joints.items():
         plot_covariance_ellipse(
-            joint, mean, cov, sigmas=2.0, color=APPROXIMATION_COLORS[label],
-            label=rf"{label}'s Gaussian, 2$\sigma$", marker="+",
+            joint, scale * np.asarray(mean, dtype=float), scale**2 * np.asarray(cov, dtype=float),
+            sigmas=2.0, color=APPROXIMATION_COLORS[label], label=rf"{label}'s Gaussian, 2$\sigma$",
+            marker="",
         )  # fmt: skip
-    joint.axhline(z, color=BELIEF_COLORS["measurement"], lw=1.0, label=r"measured $z$")
+    joint.axhline(scale * z, color=BELIEF_COLORS["measurement"], lw=1.0, label=r"measured $z$")
     joint.set_xlabel(labels[0])
     joint.set_ylabel(labels[1])
     grid = np.asarray(grid, dtype=float)
-    densities.plot(grid, exact, color=APPROXIMATION_COLORS["exact"], lw=1.6, label="exact")
+    drawn = scale * grid
+    densities.plot(
+        drawn, np.asarray(exact) / scale, color=APPROXIMATION_COLORS["exact"], lw=1.6,
+        label="exact",
+    )  # fmt: skip
     for label, (mean, variance) in posteriors.items():
         densities.plot(
-            grid, gaussian_density(grid, mean, variance), color=APPROXIMATION_COLORS[label],
-            ls="--", label=f"{label}'s posterior",
+            drawn, gaussian_density(grid, mean, variance) / scale,
+            color=APPROXIMATION_COLORS[label], ls="--", label=f"{label}'s posterior",
         )  # fmt: skip
-    densities.axvline(truth, color="0.35", lw=0.8, ls=":", label="true $x$")
-    _density_axis(densities, labels[0], "1/m")
+    densities.axvline(scale * truth, color="0.35", lw=0.8, ls=":", label="true $x$")
+    _density_axis(densities, labels[0], density_unit)
     legend_above(figure, [joint, densities])
     return figure
