@@ -68,14 +68,19 @@ def test_the_spread_figure_draws_standard_deviations_on_a_log_scale():
     plt.close(figure)
 
 
-def test_the_approximation_figure_shows_the_exact_posterior_and_each_gaussian():
-    grid = np.linspace(-0.2, 0.2, 101)
+def approximation_figure():
+    """The approximation figure of two Gaussian joints (metres), exact posterior N(0, 1e-3)."""
+    grid = np.linspace(-0.2, 0.2, 401)
     exact = conditioning.gaussian_density(grid, 0.0, 1e-3)
     joints = {"EKF": ([0.0, 0.0], np.eye(2) * 1e-3), "UKF": ([0.0, 0.01], np.eye(2) * 2e-3)}
-    figure = plotting.approximation_figure(
+    return plotting.approximation_figure(
         np.zeros((10, 2)), joints, 0.01, grid, exact,
         {"EKF": (0.0, 1e-3), "UKF": (0.01, 2e-3)}, truth=-0.04,
     )  # fmt: skip
+
+
+def test_the_approximation_figure_shows_the_exact_posterior_and_each_gaussian():
+    figure = approximation_figure()
     labels = [line.get_label() for line in figure.axes[1].get_lines()]
     assert labels == ["exact", "EKF's posterior", "UKF's posterior", "true $x$"]
     assert legend_outside_the_axes(figure)
@@ -83,13 +88,7 @@ def test_the_approximation_figure_shows_the_exact_posterior_and_each_gaussian():
 
 
 def test_the_approximation_figure_draws_centimetres_and_labels_its_ellipses():
-    grid = np.linspace(-0.2, 0.2, 401)
-    exact = conditioning.gaussian_density(grid, 0.0, 1e-3)
-    joints = {"EKF": ([0.0, 0.0], np.eye(2) * 1e-3), "UKF": ([0.0, 0.01], np.eye(2) * 2e-3)}
-    figure = plotting.approximation_figure(
-        np.zeros((10, 2)), joints, 0.01, grid, exact,
-        {"EKF": (0.0, 1e-3), "UKF": (0.01, 2e-3)}, truth=-0.04,
-    )  # fmt: skip
+    figure = approximation_figure()
     joint_ax, density_ax = figure.axes
     # Drawn in cm, the densities (in 1/cm) still integrate to one.
     x, y = density_ax.get_lines()[0].get_data()
