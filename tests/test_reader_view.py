@@ -25,6 +25,13 @@ def test_numbers_in_exponent_notation_read_as_numbers_with_their_significant_dig
     )
 
 
+def test_a_hyphen_before_a_number_becomes_a_minus_sign_but_not_inside_words_or_ranges():
+    text = "reads -0.038 rad/s, (-3.142 and 3.142), by -.5; seeds 0-19, x-1, 2026-12-18, k-th"
+    assert reader_view.readable_numbers(text) == (
+        "reads −0.038 rad/s, (−3.142 and 3.142), by −.5; seeds 0-19, x-1, 2026-12-18, k-th"
+    )
+
+
 def test_words_versions_and_plain_numbers_are_left_alone():
     text = "RK4 at 0.05 s, seed 1e, version 1.2e3x and item 3e-2b"
     assert reader_view.readable_numbers(text) == text

@@ -7,7 +7,9 @@ Two things the notebooks need for their tests stay out of what a reader sees:
 - a number that a cell formats in exponent notation (``1.4e-02``, ``-1e+06``, ``0e+00``),
   whether glued into a sentence or printed in a table, reads in the prose as
   :func:`agv.prose.readable` writes it (``0.014``, ``−10⁶``, ``0``), with the significant
-  digits the format gave. Code, its printed output and mathematics are left as they are.
+  digits the format gave; and a negative number written with a hyphen (``-0.038``) has a
+  true minus sign (``−0.038``), as those do. Code, its printed output and mathematics are
+  left as they are.
 
 Enabled in ``_config.yml`` under ``sphinx: local_extensions``.
 """
@@ -26,6 +28,8 @@ from agv.prose import readable
 MARKER = re.compile(r"^\s*#+\s*NBVAL_CHECK_OUTPUT\s*$")
 #: A number in exponent notation, standing alone (not part of a word or a longer number).
 EXPONENT_NUMBER = re.compile(r"(?<![\w.])([-−]?)(\d+(?:\.(\d+))?)[eE]([+-]?\d+)(?![\w.])")
+#: A hyphen used as a minus sign: before a digit, not after a word, a number or a dash.
+HYPHEN_MINUS = re.compile(r"(?<![\w.\-−])-(?=\.?\d)")
 #: Nodes whose text is code, program output or mathematics, never prose.
 _NOT_PROSE = (nodes.literal, nodes.literal_block, nodes.math, nodes.math_block, nodes.raw)
 
@@ -36,7 +40,8 @@ def without_marker(source: str) -> str:
 
 
 def readable_numbers(text: str) -> str:
-    """``text`` with every number in exponent notation written as :func:`readable` does."""
+    """``text`` with every number in exponent notation written as :func:`readable` does,
+    and every minus sign a true one."""
 
     def rewrite(match: re.Match[str]) -> str:
         sign, number, decimals, exponent = match.groups()
@@ -44,7 +49,7 @@ def readable_numbers(text: str) -> str:
         significant = 1 + len(decimals or "")
         return readable(-value if sign else value, significant)
 
-    return EXPONENT_NUMBER.sub(rewrite, text)
+    return HYPHEN_MINUS.sub("−", EXPONENT_NUMBER.sub(rewrite, text))
 
 
 def _is_prose(node: nodes.Node) -> bool:
@@ -65,7 +70,9 @@ def clean_page(app: Sphinx, doctree: nodes.document, docname: str) -> None:
             block.rawsource = cleaned
             block.children = [nodes.Text(cleaned)]
     for text in list(doctree.findall(nodes.Text)):
-        if text.parent is None or not EXPONENT_NUMBER.search(text) or not _is_prose(text):
+        if text.parent is None:
+            continue
+        if not (EXPONENT_NUMBER.search(text) or HYPHEN_MINUS.search(text)) or not _is_prose(text):
             continue
         text.parent.replace(text, nodes.Text(readable_numbers(str(text))))
 
