@@ -35,6 +35,7 @@ _MODULES = (
     "studies",
     "symbolic",
     "unscented",
+    "van_trees",
     "variations",
 )
 _NAMES = {

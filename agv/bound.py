@@ -1,32 +1,33 @@
-"""The posterior Cramer-Rao bound: how well any estimator could do on this problem.
+"""The covariance of an EKF linearised at the truth: a reference, not a bound.
 
-The posterior (Bayesian) Cramer-Rao bound of Tichavsky, Muravchik and Nehorai (1998) is
-the inverse of the Bayesian information matrix ``J_k``: no estimator of ``x_k`` from the
-samples up to ``t_k`` has a mean squared error below ``J_k^-1``. Its recursion needs the
-inverse of the process noise's covariance, and here the torque noise reaches the states
-only through ``D`` (6 x 2): ``D Q D^T`` is singular. The covariance form avoids the
-inverse (Ristic, Arulampalam and Gordon 2004, ch. 4):
+This module's recursion runs, along each true trajectory, the Riccati equation of an
+extended Kalman filter that knew where to linearise:
 
     predict  P <- A P A^T (+ blockdiag(0, Q) where a new step's noise enters),
     update   P^-1 <- P^-1 + H^T R^-1 H,
 
 on the same timeline as the exact-timing filter (the noise held over each grid step in
 the augmented state, samples at their own times), started from ``P_0``, with the
-Jacobians ``A`` and ``H`` evaluated on the *true* trajectory of each run. That is the
-Riccati recursion of an extended Kalman filter that knew where to linearise; for a linear
-system it is the Kalman filter's covariance, the exact bound. For a nonlinear one it is an
-approximation of the bound: the exact recursion averages products of Jacobians over the
-trajectories *inside* the recursion, this one runs along each trajectory and averages at
-the end. It averages information, ``J_k = mean over runs of P_k^-1``, whose inverse is
-the smaller of the two natural averages (the matrix inverse is convex), as a lower bound
-should be.
+Jacobians ``A`` and ``H`` evaluated on the *true* trajectory of each run. It is the
+covariance form of the recursion of Tichavsky, Muravchik and Nehorai (1998), which needs
+no inverse of the singular noise ``D Q D^T`` (Ristic, Arulampalam and Gordon 2004, ch. 4),
+but with the expectations taken at the end instead of inside the recursion.
 
-The expectation is over the truths, and they must come from the prior: a bound is a
-statement about the Bayesian ensemble. Truths that all start exactly at the origin with
-``theta = 0`` (the report's case study) sit where the range carries no first-order
-information on ``y``; along them the recursion sees none, and its "bound" lies above what
-a filter achieves. Draw the runs' initial states from ``N(x0, P0)``
-(:func:`agv.simulation.simulate_many` with ``start="prior"``).
+For a linear-Gaussian system it is the Kalman filter's covariance, the exact minimum mean
+squared error. For a nonlinear one it is **not a bound**. The marginal information of
+``x_k`` is a Schur complement of the joint information, and the Schur complement is
+jointly concave: the mean of the runs' informations ``P_k^-1`` is at most the marginal of
+their mean joint information, the expectation that Tichavsky's recursion takes inside.
+So the inverse of that mean, ``cov`` with ``average="information"``, lies *above* that
+recursion's bound, and nothing keeps it below the best achievable error. A scalar example
+shows it above the minimum mean squared error (``tests/test_van_trees.py``); the bound
+that is a theorem for this model is :func:`agv.van_trees.van_trees_bound`. The covariance
+average, ``average="covariance"``, is larger still (the matrix inverse is operator
+convex). What the construction describes is how much a filter linearised at the right
+place would believe it knows, run by run.
+
+The truths of :class:`Truths` and the sensors of :func:`_with_sensors` are also what the
+Van Trees bound takes.
 """
 
 from __future__ import annotations
@@ -57,39 +58,54 @@ class Truths(Protocol):
 
 
 @dataclass(frozen=True, eq=False)
-class Bound:
-    """The posterior Cramer-Rao bound on the scenario's grid.
+class GridCovariance:
+    """Covariances on the scenario's grid.
 
     Attributes
     ----------
     t : numpy.ndarray, shape (K + 1,)
         The grid, s.
-    cov : numpy.ndarray, shape (K + 1, 6, 6)
-        The bound ``J_k^-1``, with ``J_k`` the runs' average information (or the runs'
-        average covariance, see ``average``).
-    runs_cov : numpy.ndarray, shape (R, K + 1, 6, 6)
+    cov : numpy.ndarray, shape (K + 1, n, n)
+        A covariance at each grid time.
+    """
+
+    t: NDArray[np.float64]
+    cov: NDArray[np.float64]
+
+    @property
+    def std(self) -> NDArray[np.float64]:
+        """Square roots of the diagonal of :attr:`cov`, per state, (K + 1, n)."""
+        return np.sqrt(np.diagonal(self.cov, axis1=-2, axis2=-1))
+
+
+@dataclass(frozen=True, eq=False)
+class LinearisedAtTruth(GridCovariance):
+    """The covariance of an EKF linearised at the truth, on the scenario's grid (not a
+    bound: see the module's docstring).
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (K + 1,)
+        The grid, s.
+    cov : numpy.ndarray, shape (K + 1, n, n)
+        The inverse of the runs' average information (or the runs' average covariance,
+        see ``average``).
+    runs_cov : numpy.ndarray, shape (R, K + 1, n, n)
         Each run's covariance-form recursion along its own truth.
     average : {"information", "covariance"}
         How the runs were averaged.
     """
 
-    t: NDArray[np.float64]
-    cov: NDArray[np.float64]
     runs_cov: NDArray[np.float64]
     average: str
 
-    @property
-    def std(self) -> NDArray[np.float64]:
-        """Square roots of the bound's diagonal, the smallest achievable RMSE per state."""
-        return np.sqrt(np.diagonal(self.cov, axis1=-2, axis2=-1))
-
-    def with_average(self, average: Literal["information", "covariance"]) -> Bound:
+    def with_average(self, average: Literal["information", "covariance"]) -> LinearisedAtTruth:
         """The same runs averaged the other way (no recursion is run again)."""
         cov = _average(self.runs_cov, average)
-        return Bound(t=self.t, cov=cov, runs_cov=self.runs_cov, average=average)
+        return LinearisedAtTruth(t=self.t, cov=cov, runs_cov=self.runs_cov, average=average)
 
 
-def posterior_crb(
+def linearised_at_truth(
     truths: Truths,
     *,
     P0: NDArray[np.float64] | None = None,
@@ -97,8 +113,8 @@ def posterior_crb(
     average: Literal["information", "covariance"] = "information",
     sensors: Sequence[Sensor] | None = None,
     system: System | None = None,
-) -> Bound:
-    """The posterior Cramer-Rao bound of ``truths`` (a run or a batch), covariance form.
+) -> LinearisedAtTruth:
+    """The covariance of an EKF linearised at each of ``truths`` (a run or a batch).
 
     Parameters
     ----------
@@ -111,19 +127,19 @@ def posterior_crb(
     method : {"rk4", "euler"}
         How the Jacobians of each prediction interval are computed.
     average : {"information", "covariance"}
-        How the runs are averaged: the inverse of their mean information (the bound's
-        own structure, and the smaller of the two), or their mean covariance (tighter
-        where the runs' geometries differ, but not a bound by any theorem).
+        How the runs are averaged: the inverse of their mean information (the smaller of
+        the two), or their mean covariance. Neither is a bound (see the module's
+        docstring).
     sensors : sequence of Sensor, optional
         The sensors to assume, with the names and periods of the scenario's but their own
-        variances: the bound of the same truths with better (or worse) sensors. The
-        scenario's by default.
+        variances: the same truths with better (or worse) sensors. The scenario's by
+        default.
     system : System, optional
         Another model (a :class:`agv.filters.system.LinearSystem` for checks).
 
     Returns
     -------
-    Bound
+    LinearisedAtTruth
     """
     _check_average(average)
     scenario = truths.scenario
@@ -161,7 +177,9 @@ def posterior_crb(
             cov = _information_update(system, cov, state, event, ~missing[:, event.records])
         if event.fresh_noise:
             grid_cov[:, step] = cov[:, :n, :n]
-    return Bound(t=grid, cov=_average(grid_cov, average), runs_cov=grid_cov, average=average)
+    return LinearisedAtTruth(
+        t=grid, cov=_average(grid_cov, average), runs_cov=grid_cov, average=average
+    )
 
 
 def _check_average(average: str) -> None:

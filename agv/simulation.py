@@ -73,7 +73,7 @@ Seed = int | np.random.SeedSequence
 #: Where a run starts: ``"fixed"``, the truth at the scenario's ``x0`` and the filters'
 #: initial estimate drawn from ``N(x0, P0)`` (the report's experiment); ``"prior"``, the
 #: truth drawn from ``N(x0, P0)`` and the estimate at ``x0`` (the Bayesian ensemble, over
-#: which a posterior Cramer-Rao bound is a bound). The same seed draws the same point: it is
+#: which the Van Trees bound is a bound). The same seed draws the same point: it is
 #: the estimate in one and the truth in the other.
 Start = Literal["fixed", "prior"]
 STARTS = ("fixed", "prior")

@@ -1,7 +1,7 @@
-"""Speed of the posterior Cramer-Rao bound: 500 case-study runs, against the 5 s target.
+"""Speed of the EKF linearised at the truth: 500 case-study runs, against the 5 s target.
 
 The truths are simulated once (``simulate_many(..., start="prior")``, not timed); then
-:func:`agv.bound.posterior_crb` runs the covariance-form recursion along all of them at
+:func:`agv.bound.linearised_at_truth` runs the covariance-form recursion along all of them at
 once (RK4 Jacobians, exact timing, information average), ``--repeats`` times. The machine
 may be shared: the script reports CPU time (``time.process_time``, this process) beside
 the wall time of each repeat, and the best of the repeats with its ratio to the target.
@@ -19,9 +19,9 @@ import os
 import time
 
 import agv
-from agv.bound import posterior_crb
+from agv.bound import linearised_at_truth
 
-TARGET = 5.0  # s, issue 7 point 6: the bound over 500 runs
+TARGET = 5.0  # s, issue 7 point 6: the recursion over 500 runs
 
 
 def main() -> None:
@@ -32,14 +32,17 @@ def main() -> None:
     options = parser.parse_args()
     scenario = agv.case_study()
     truths = agv.simulate_many(scenario, options.runs, options.seed, start="prior", progress=False)
-    posterior_crb(agv.simulate_many(scenario, 2, 1, start="prior", progress=False))  # warm-up
+    linearised_at_truth(agv.simulate_many(scenario, 2, 1, start="prior", progress=False))  # warm-up
     cpu, wall = [], []
     for _ in range(options.repeats):
         clock, started = time.process_time(), time.perf_counter()
-        posterior_crb(truths)
+        linearised_at_truth(truths)
         cpu.append(time.process_time() - clock)
         wall.append(time.perf_counter() - started)
-    print(f"bound over {options.runs} runs, {options.repeats} repeats, load {os.getloadavg()}")
+    print(
+        f"linearised at the truth over {options.runs} runs, {options.repeats} repeats, "
+        f"load {os.getloadavg()}"
+    )
     print("CPU s: " + ", ".join(f"{value:.2f}" for value in cpu))
     print("wall s: " + ", ".join(f"{value:.2f}" for value in wall))
     best = min(cpu)

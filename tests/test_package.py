@@ -9,7 +9,7 @@ import pytest
 import agv
 from agv import evaluation
 
-HOMES = ("metrics", "montecarlo", "bound", "observability", "model")
+HOMES = ("metrics", "montecarlo", "bound", "van_trees", "observability", "model")
 
 
 @pytest.mark.parametrize("name", agv.__all__)

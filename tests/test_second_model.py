@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from agv import filters, metrics
-from agv.bound import posterior_crb
+from agv.bound import linearised_at_truth
 from agv.filters import FilterScenario, LinearSystem
 from agv.measurements import Measurements
 from agv.scenario import InputProfile
@@ -100,7 +100,7 @@ def test_the_bound_of_a_second_model_is_its_kalman_filters_covariance(case):
         input_noise=np.zeros((1, scenario.grid.size - 1, 1)),
         measurements=measurements,
     )
-    bound = posterior_crb(truths, system=system)
+    bound = linearised_at_truth(truths, system=system)
     kalman = filters.ekf(measurements, scenario, x0, system=system, **filters.PLAIN)
     np.testing.assert_allclose(bound.runs_cov[0], kalman.P, rtol=1e-9, atol=1e-12)
 

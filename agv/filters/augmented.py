@@ -20,8 +20,9 @@ and the augmented transition
     A = [[F, D], [0, I]]  inside a grid step (the noise stays),
     A = [[F, D], [0, 0]]  at a grid time (the step's noise leaves; a fresh one enters).
 
-The EKF (:mod:`agv.filters.extended`) and the posterior Cramer-Rao bound
-(:mod:`agv.bound`) share these; the UKF pushes its sigma points through :func:`flow`.
+The EKF (:mod:`agv.filters.extended`), the EKF linearised at the truth (:mod:`agv.bound`)
+and the Van Trees bound (:mod:`agv.van_trees`) share these; the UKF pushes its sigma points
+through :func:`flow`.
 """
 
 from __future__ import annotations

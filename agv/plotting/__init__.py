@@ -9,7 +9,7 @@ for the estimators' errors and paths, :mod:`agv.plotting.filtering` for how the 
 work: their timelines, innovations and settings, :mod:`agv.plotting.comparison` for the
 unscented transform and the comparison of the estimators, :mod:`agv.plotting.consistency`
 for the Monte Carlo evaluation of their consistency, :mod:`agv.plotting.bound` for the
-posterior Cramer-Rao bound and observability, :mod:`agv.plotting.robustness` for the
+Van Trees bound and observability, :mod:`agv.plotting.robustness` for the
 filters on bad data) and are all reachable from here.
 """
 

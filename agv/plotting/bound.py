@@ -1,4 +1,4 @@
-"""The figures of the chapter on the posterior Cramer-Rao bound and observability.
+"""The figures of the chapter on the Van Trees bound and observability.
 
 * :func:`bound_figure`: estimators' RMSE against time beside the square root of one or
   more bounds, per state;
@@ -97,9 +97,9 @@ def bound_figure(
         Each estimator's RMSE over runs at each time; its colour is
         ``COLORS[label.lower()]`` if there is one. May be empty.
     bounds : mapping of label to array_like of shape (K, 6)
-        Square roots of the diagonals of bounds (:attr:`agv.bound.Bound.std`).
+        Square roots of the diagonals of bounds (:attr:`agv.van_trees.VanTreesBound.std`).
     band : (str, array_like of shape (K, 6, 2)), optional
-        A label and a shaded range, e.g. quantiles of the runs' own bounds.
+        A label and a shaded range, e.g. the Monte Carlo error of the first bound.
     states : sequence of int
         The states drawn, one panel each.
     height : float, optional
