@@ -10,9 +10,9 @@ inside steps), and every sample is ``z_i = h_i(g_(t_i)(theta)) + v_i`` with
 
 The theorem
 -----------
-Van Trees' inequality (Van Trees 1968, p. 72; for a function of the parameter, Van Trees
-and Bell 2007, eq. (1.55); Bell, Steinberg, Ephraim and Van Trees 1997): for every
-estimator ``x^_k`` of ``x_k = g_k(theta)`` that is a function of the samples up to ``t_k``,
+Van Trees' inequality (Van Trees 1968; Gill and Levit 1995; for a function of the
+parameter, Van Trees and Bell 2007, introduction): for every estimator ``x^_k`` of
+``x_k = g_k(theta)`` that is a function of the samples up to ``t_k``,
 
     E[(x^_k - x_k)(x^_k - x_k)^T]  >=  C_k J_k^-1 C_k^T,
     C_k = E[d g_k / d theta],   J_k = Lambda + E[sum_(t_i <= t_k) G_i^T r_i^-1 G_i],

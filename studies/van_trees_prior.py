@@ -10,12 +10,12 @@ much to execute on every build. What the chapter reads:
 
 ``variance`` (K + 1, 6)
     The bound's diagonal over the 500 truths, at each grid time (m^2, rad^2, ...).
-``group_variance`` (K + 1, GROUPS, 6)
-    The same from each of ``GROUPS`` disjoint groups of 50 truths (truth ``i`` in group
-    ``i % GROUPS``), at every ``ERROR_EVERY``-th grid time and NaN at the others: the
-    Monte Carlo error and the upward bias of ``variance`` (``VanTreesBound.standard_error``
-    and ``.bias``).
-``better_variance``, ``better_group_variance``
+``standard_error``, ``bias`` (K + 1, 6)
+    Its Monte Carlo standard error and its estimated upward bias
+    (``VanTreesBound.standard_error`` and ``.bias``, diagonals), from ``GROUPS`` disjoint
+    groups of 50 truths (truth ``i`` in group ``i % GROUPS``), at every
+    ``ERROR_EVERY``-th grid time and NaN at the others.
+``better_variance``, ``better_standard_error``, ``better_bias``
     The same with the better lidar.
 
 A stored row is a grid time, not a Monte Carlo run: row ``k`` is the bound at
@@ -77,8 +77,10 @@ def compute(run_indices):
     arrays = {}
     for prefix, sensors in (("", None), ("better_", better_lidar(scenario))):
         bound = van_trees_bound(truths, sensors=sensors, **settings)
-        diagonal = np.diagonal(bound.cov, axis1=-2, axis2=-1)
-        groups = np.moveaxis(np.diagonal(bound.group_cov, axis1=-2, axis2=-1), 0, 1)
-        arrays[f"{prefix}variance"] = diagonal[run_indices]
-        arrays[f"{prefix}group_variance"] = groups[run_indices]
+        for name, value in (
+            ("variance", bound.cov),
+            ("standard_error", bound.standard_error),
+            ("bias", bound.bias),
+        ):
+            arrays[prefix + name] = np.diagonal(value, axis1=-2, axis2=-1)[run_indices]
     return arrays
