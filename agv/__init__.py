@@ -36,6 +36,7 @@ _MODULES = (
     "studies",
     "symbolic",
     "unscented",
+    "van_trees",
     "variations",
 )
 _NAMES = {
