@@ -8,15 +8,21 @@ with the same times and sensors and changes nothing but the samples it says it c
 * :func:`dropouts`: a fraction of the samples of given sensors missing (NaN), at random;
 * :func:`outage`: every sample of given sensors missing over a time window.
 
-The random ones draw from a :class:`numpy.random.Generator` that the caller passes, so the
-same generator state spoils the same samples. In a batch each run is spoiled on its own
-(different samples), with the same fraction. Which samples a fault changed is
-:func:`changed`. What the spoiled data do to the filters is :mod:`agv.robustness`.
+The random ones draw each run's spoils from a stream of its own: the caller passes a
+:class:`numpy.random.Generator`, and run ``i`` of a batch draws from its ``i``-th child
+(:meth:`numpy.random.Generator.spawn`), a single run from its first. So run ``i`` is spoiled
+the same way in a batch of 40 runs and in one of 200, and a fresh
+``numpy.random.default_rng(seed)`` spoils the same samples every time (the children are
+``SeedSequence(seed, spawn_key=(i,))``). A caller that spoils runs ``i0, i1, ...`` of a
+larger set on their own passes those runs' streams instead, a sequence of generators, one
+per run. In a batch each run is spoiled on its own (different samples), with the same
+fraction. Which samples a fault changed is :func:`changed`. What the spoiled data do to
+the filters is :mod:`agv.robustness`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Collection, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,7 +36,7 @@ OFFSET = (1.0, 5.0)
 
 def outliers(
     measurements: Measurements,
-    rng: np.random.Generator,
+    rng: np.random.Generator | Sequence[np.random.Generator],
     *,
     sensors: Collection[str],
     fraction: float,
@@ -47,8 +53,9 @@ def outliers(
     ----------
     measurements : Measurements
         One run or a batch.
-    rng : numpy.random.Generator
-        Source of every draw.
+    rng : numpy.random.Generator, or a sequence of them (one per run)
+        Source of every draw: run ``i`` draws from ``rng.spawn(runs)[i]`` (see the module's
+        docstring), or from ``rng[i]`` when a sequence is given.
     sensors : collection of str
         The sensors to spoil, each present in ``measurements`` (e.g. ``("x", "d_a")``).
     fraction : float
@@ -64,25 +71,27 @@ def outliers(
     Raises
     ------
     TypeError
-        If ``measurements`` is not a Measurements or ``rng`` not a Generator.
+        If ``measurements`` is not a Measurements or ``rng`` not a Generator (or a sequence
+        of them, one per run).
     ValueError
         If ``sensors``, ``fraction`` or ``offset`` is not as described; the message names it.
     """
-    _check_stream(measurements, rng)
+    streams = _streams(measurements, rng)
     sensors = _sensors(measurements, sensors)
     fraction = _fraction(fraction)
     low, high = _offset(offset)
     values = _runs_first(measurements)
-    chosen = _choose(measurements, values, sensors, fraction, rng)
-    sizes = rng.uniform(low, high, size=values.shape)
-    signs = np.where(rng.random(values.shape) < 0.5, -1.0, 1.0)
+    chosen = _choose(measurements, values, sensors, fraction, streams)
+    records = len(measurements)
+    sizes = np.stack([stream.uniform(low, high, size=records) for stream in streams])
+    signs = np.where(np.stack([stream.random(records) for stream in streams]) < 0.5, -1.0, 1.0)
     values = np.where(chosen, values + signs * sizes, values)
     return _with_values(measurements, values)
 
 
 def dropouts(
     measurements: Measurements,
-    rng: np.random.Generator,
+    rng: np.random.Generator | Sequence[np.random.Generator],
     *,
     fraction: float,
     sensors: Collection[str] | None = None,
@@ -97,7 +106,8 @@ def dropouts(
     ----------
     measurements : Measurements
         One run or a batch.
-    rng : numpy.random.Generator
+    rng : numpy.random.Generator, or a sequence of them (one per run)
+        As for :func:`outliers`.
     fraction : float
         In [0, 1].
     sensors : collection of str, optional
@@ -110,16 +120,17 @@ def dropouts(
     Raises
     ------
     TypeError
-        If ``measurements`` is not a Measurements or ``rng`` not a Generator.
+        If ``measurements`` is not a Measurements or ``rng`` not a Generator (or a sequence
+        of them, one per run).
     ValueError
         If ``sensors`` or ``fraction`` is not as described; the message names it.
     """
-    _check_stream(measurements, rng)
+    streams = _streams(measurements, rng)
     if sensors is None:
         sensors = measurements.sensor_names
     sensors = _sensors(measurements, sensors)
     values = _runs_first(measurements)
-    chosen = _choose(measurements, values, sensors, _fraction(fraction), rng)
+    chosen = _choose(measurements, values, sensors, _fraction(fraction), streams)
     return _with_values(measurements, np.where(chosen, np.nan, values))
 
 
@@ -190,14 +201,26 @@ def changed(before: Measurements, after: Measurements) -> NDArray[np.bool_]:
 # Checks and helpers --------------------------------------------------------------------
 
 
-def _check_stream(measurements: object, rng: object = None) -> None:
+def _check_stream(measurements: object) -> None:
     if not isinstance(measurements, Measurements):
         raise TypeError(f"measurements must be a Measurements, got {type(measurements).__name__}")
-    if rng is not None and not isinstance(rng, np.random.Generator):
-        raise TypeError(
-            f"rng must be a numpy.random.Generator (numpy.random.default_rng(seed)), got "
-            f"{type(rng).__name__}"
-        )
+
+
+def _streams(measurements: object, rng: object) -> list[np.random.Generator]:
+    """One generator per run (a single run counts as one): ``rng``'s children, or the
+    sequence given, checked."""
+    _check_stream(measurements)
+    runs = 1 if measurements.runs is None else measurements.runs
+    if isinstance(rng, np.random.Generator):
+        return rng.spawn(runs)
+    if isinstance(rng, Sequence) and all(isinstance(g, np.random.Generator) for g in rng):
+        if len(rng) != runs:
+            raise ValueError(f"rng must hold one generator per run ({runs}), got {len(rng)}")
+        return list(rng)
+    raise TypeError(
+        "rng must be a numpy.random.Generator (numpy.random.default_rng(seed)) or a sequence "
+        f"of them, one per run; got {type(rng).__name__}"
+    )
 
 
 def _sensors(measurements: Measurements, sensors: object) -> tuple[str, ...]:
@@ -246,11 +269,12 @@ def _choose(
     values: NDArray[np.float64],
     sensors: tuple[str, ...],
     fraction: float,
-    rng: np.random.Generator,
+    streams: list[np.random.Generator],
 ) -> NDArray[np.bool_]:
     """Per run and per sensor, ``round(fraction * m)`` of its ``m`` present samples,
-    uniformly without replacement: those that rank first in a random ordering of them."""
-    keys = rng.random(values.shape)
+    uniformly without replacement: those that rank first in a random ordering of them,
+    each run's drawn from its own stream."""
+    keys = np.stack([stream.random(values.shape[1]) for stream in streams])
     keys[np.isnan(values)] = np.inf  # missing samples rank last and are never chosen
     chosen = np.zeros(values.shape, dtype=bool)
     for name in sensors:

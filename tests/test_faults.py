@@ -59,6 +59,32 @@ def test_the_same_generator_state_spoils_the_same_samples_and_runs_differ():
     assert not np.array_equal(moved[0], moved[1])
 
 
+@pytest.mark.parametrize("fault", ["outliers", "dropouts"])
+def test_run_i_is_spoiled_alike_in_a_batch_of_40_and_in_one_of_200(fault):
+    """Each run draws from its own stream: run i of 40 is run i of 200, bit for bit; a
+    single run is run 0; the streams of runs 150 to 159 alone spoil them as in the batch."""
+
+    def spoil(stream, rng):
+        if fault == "outliers":
+            return faults.outliers(stream, rng, sensors=("x", "d_a"), fraction=0.1)
+        return faults.dropouts(stream, rng, fraction=0.25)
+
+    small, large = _stream(runs=40), _stream(runs=200)
+    few = spoil(small, np.random.default_rng(7)).values
+    many = spoil(large, np.random.default_rng(7)).values
+    np.testing.assert_array_equal(few, many[:40])
+    assert not np.array_equal(
+        faults.changed(small, spoil(small, np.random.default_rng(8)))[0],
+        faults.changed(small, spoil(small, np.random.default_rng(7)))[0],
+    )
+    one = spoil(Measurements(small.times, small.sensors, small.values[0]), np.random.default_rng(7))
+    np.testing.assert_array_equal(one.values, few[0])
+    chosen = range(150, 160)
+    streams = [np.random.default_rng(np.random.SeedSequence(7, spawn_key=(i,))) for i in chosen]
+    part = Measurements(large.times, large.sensors, large.values[150:160])
+    np.testing.assert_array_equal(spoil(part, streams).values, many[150:160])
+
+
 @pytest.mark.parametrize("runs", [None, 3])
 def test_dropouts_make_the_chosen_share_of_each_sensor_missing(runs):
     clean = _stream(runs)
@@ -125,6 +151,9 @@ def test_changed_takes_two_missing_samples_as_equal():
             "offset",
         ),
         (lambda s, g: faults.outliers(s, 3, sensors=("x",), fraction=0.1), TypeError, "rng"),
+        (lambda s, g: faults.outliers(s, [3], sensors=("x",), fraction=0.1), TypeError, "rng"),
+        (lambda s, g: faults.dropouts(s, [g, g], fraction=0.1), ValueError, "rng"),
+        (lambda s, g: faults.dropouts(s, 0, fraction=0.1), TypeError, "rng"),
         (lambda s, g: faults.dropouts(s.values, g, fraction=0.1), TypeError, "measurements"),
         (lambda s, g: faults.dropouts(s, g, fraction=-0.1), ValueError, "fraction"),
         (lambda s, g: faults.outage(s, sensors=("x",), start=1.0, end=1.0), ValueError, "start"),
