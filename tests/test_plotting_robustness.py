@@ -37,15 +37,9 @@ def test_spoiled_samples_figure_marks_the_moved_and_the_missing_samples():
     plt.close(figure)
 
 
-def _errors(scale, runs=4, steps=11):
-    error = np.ones((runs, steps, 6)) * scale
-    error[::2] *= -1  # the RMS does not see the sign
-    return error
-
-
 def test_rmse_ratio_figure_divides_the_rms_of_each_state_by_the_clean_one():
     t = np.linspace(0, 5, 11)
-    clean = _errors(np.arange(1.0, 7.0))
+    clean = np.tile([1.0, 3.0], (11, 1)) * np.linspace(1, 2, 11)[:, None]
     pairs = {"gate off": (4 * clean, clean), "gate on": (clean, 2 * clean)}
     figure = plotting.rmse_ratio_figure(t, pairs, states=(0, 2), target=1.5)
     assert len(figure.axes) == 2
@@ -58,7 +52,7 @@ def test_rmse_ratio_figure_divides_the_rms_of_each_state_by_the_clean_one():
     labels = [text.get_text() for text in figure.axes[-1].get_legend().get_texts()]
     assert labels == ["gate off", "gate on", "ratio 1.5"]
     with pytest.raises(ValueError, match="clean"):
-        plotting.rmse_ratio_figure(t, {"a": (clean, clean[0])})
+        plotting.rmse_ratio_figure(t, {"a": (clean, clean[0])}, states=(0, 2))
     plt.close(figure)
 
 
@@ -83,36 +77,40 @@ def test_gate_lockout_figure_draws_errors_bands_and_the_count_of_rejections():
     plt.close(figure)
 
 
-def test_outage_figure_draws_the_rmse_and_the_mean_sigma_with_the_window():
+def test_outage_figure_draws_the_rmse_and_sigma_of_each_column_with_the_window():
     t = np.linspace(10, 20, 11)
-    error = _errors(np.arange(1.0, 7.0))
-    variance = np.ones((4, 11, 6)) * 4.0
-    variance[:2] = 12.0  # mean 8: sigma sqrt(8)
+    rmse = np.tile([1.0, 2.0], (11, 1))
+    sigma = np.tile([3.0, np.sqrt(8.0)], (11, 1))
     figure = plotting.outage_figure(
-        t, {"outage": (error, variance)}, window=(12.0, 14.0), shown=(11.0, 19.0)
+        t, {"outage": (rmse, sigma)}, window=(12.0, 14.0), shown=(11.0, 19.0)
     )
     x_ax, y_ax = figure.axes
-    rmse, sigma = (line.get_ydata() for line in y_ax.lines)
-    np.testing.assert_allclose(rmse, 2.0)
-    np.testing.assert_allclose(sigma, np.sqrt(8.0))
+    drawn_rmse, drawn_sigma = (line.get_ydata() for line in y_ax.lines)
+    np.testing.assert_allclose(drawn_rmse, 2.0)
+    np.testing.assert_allclose(drawn_sigma, np.sqrt(8.0))
+    np.testing.assert_allclose(x_ax.lines[1].get_ydata(), 3.0)  # x's own column
     shaded = y_ax.patches[0]
     assert (shaded.get_x(), shaded.get_x() + shaded.get_width()) == (12.0, 14.0)
     assert x_ax.get_xlim() == (11.0, 19.0)
     assert "[m]" in x_ax.get_ylabel() and "[m]" in y_ax.get_ylabel()
     labels = [text.get_text() for text in x_ax.get_legend().get_texts()]
     assert labels == ["outage", "outage: RMSE", r"outage: $\sigma$"]
+    with pytest.raises(ValueError, match="sigma"):
+        plotting.outage_figure(t, {"outage": (rmse, sigma[:, 0])}, window=(12.0, 14.0))
     plt.close(figure)
 
 
-def test_recovery_figure_counts_the_runs_within_the_tolerance():
+def test_recovery_figure_draws_each_filters_fraction_within_the_tolerance():
     t = np.linspace(0, 3, 4)
-    error = np.zeros((4, 4, 6))
-    error[:, :, 2] = [[1.0, 0.5, 0.01, 0.0]] * 3 + [[1.0, 1.0, 1.0, 1.0]]
-    figure = plotting.recovery_figure(t, {"EKF": error}, tolerance=0.02)
-    median_ax, within_ax = figure.axes
-    np.testing.assert_allclose(median_ax.lines[0].get_ydata(), [1.0, 0.5, 0.01, 0.0])
-    np.testing.assert_allclose(within_ax.lines[0].get_ydata(), [0.0, 0.0, 0.75, 0.75])
-    assert "[rad]" in median_ax.get_ylabel() and "[-]" in within_ax.get_ylabel()
+    within = {"EKF": [0.0, 0.25, 0.75, 0.75], "GS-EKF": [0.0, 0.0, 0.0, 0.5]}
+    figure = plotting.recovery_figure(t, within, tolerance=0.02)
+    (ax,) = figure.axes
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), within["EKF"])
+    np.testing.assert_allclose(ax.lines[1].get_ydata(), within["GS-EKF"])
+    assert "0.02 rad" in ax.get_ylabel() and "[-]" in ax.get_ylabel()
+    assert [text.get_text() for text in ax.get_legend().get_texts()] == ["EKF", "GS-EKF"]
     with pytest.raises(ValueError, match="tolerance"):
-        plotting.recovery_figure(t, {"EKF": error}, tolerance=0.0)
+        plotting.recovery_figure(t, within, tolerance=0.0)
+    with pytest.raises(ValueError, match="fractions"):
+        plotting.recovery_figure(t, {"EKF": [0.0, 2.0, 0.0, 0.0]}, tolerance=0.02)
     plt.close(figure)

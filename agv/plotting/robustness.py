@@ -3,13 +3,13 @@
 * :func:`spoiled_samples_figure`: one run's samples of some sensors, with the spoiled ones
   marked (moved, or missing);
 * :func:`rmse_ratio_figure`: the RMSE over runs on spoiled data over that on clean data,
-  against time, per state, with a target ratio;
+  against time, per state, with a target ratio (from the RMSE curves, computed or stored);
 * :func:`gate_lockout_figure`: one run's errors with their bands and the samples the gate
   rejected, for a few filters side by side;
 * :func:`outage_figure`: RMSE and standard deviation of two states around a sensor
   outage, with and without it;
-* :func:`recovery_figure`: how many runs have one state's error within a tolerance, and
-  the median error, against time, after a wrong start.
+* :func:`recovery_figure`: the fraction of the runs whose error of one state is within a
+  tolerance, against time, after a wrong start.
 """
 
 from __future__ import annotations
@@ -22,7 +22,6 @@ from numpy.typing import ArrayLike
 
 from agv.faults import changed
 from agv.measurements import Measurements
-from agv.metrics import rmse
 from agv.plotting.style import COLORS, SENSOR_LABELS, STATE_LABELS, new_figure
 
 __all__ = [
@@ -40,13 +39,6 @@ _STATE_SYMBOLS = (r"$x$", r"$y$", r"$\theta$", r"$\psi$", r"$\dot\psi$", r"$\dot
 def _unit(state: int) -> str:
     """The unit of a state's label, with its brackets: ``"[m]"``."""
     return "[" + STATE_LABELS[state].split("[")[1]
-
-
-def _runs_states(value: ArrayLike, name: str) -> np.ndarray:
-    array = np.asarray(value, dtype=float)
-    if array.ndim != 3 or array.shape[-1] != 6:
-        raise ValueError(f"{name} must have shape (runs, K, 6), got {array.shape}")
-    return array
 
 
 def spoiled_samples_figure(
@@ -111,10 +103,10 @@ def rmse_ratio_figure(
     t : array_like, shape (K,)
         Time, s.
     pairs : mapping of label to (spoiled, clean)
-        For each estimator (or setting), its errors (estimate minus truth), shape
-        (runs, K, 6), on the spoiled data and on the clean data of the same runs.
+        For each estimator (or setting), its RMSE over the runs against time, shape
+        (K, len(states)), on the spoiled data and on the clean data of the same runs.
     states : sequence of int
-        The states drawn, one panel each.
+        The states of the columns, one panel each.
     target : float, optional
         A ratio to mark with a dotted line.
     height : float
@@ -128,11 +120,12 @@ def rmse_ratio_figure(
     t = np.asarray(t, dtype=float)
     figure, axes = new_figure(1, len(states), height=height, sharey=True)
     for number, (label, (spoiled, clean)) in enumerate(pairs.items()):
-        ratio = rmse(_runs_states(spoiled, f"pairs[{label!r}] spoiled"), axis=0) / rmse(
-            _runs_states(clean, f"pairs[{label!r}] clean"), axis=0
+        shape = (t.size, len(states))
+        ratio = _curves(spoiled, f"pairs[{label!r}] spoiled", shape) / _curves(
+            clean, f"pairs[{label!r}] clean", shape
         )
-        for ax, state in zip(axes[0], states, strict=True):
-            ax.plot(t, ratio[:, state], color=f"C{number}", lw=1.1, label=label)
+        for column, ax in enumerate(axes[0]):
+            ax.plot(t, ratio[:, column], color=f"C{number}", lw=1.1, label=label)
     for ax, state in zip(axes[0], states, strict=True):
         ax.axhline(1.0, color="0.4", lw=0.8, ls="--")
         if target is not None:
@@ -211,28 +204,29 @@ def outage_figure(
     ----------
     t : array_like, shape (K,)
         Time, s.
-    cases : mapping of label to (error, variance)
-        Errors (runs, K, 6) and the covariances' diagonals (runs, K, 6); the standard
-        deviation drawn is the root of the variance averaged over the runs.
+    cases : mapping of label to (rmse, sigma)
+        The RMSE over the runs and the standard deviation (the root of the variance
+        averaged over the runs), shape (K, len(states)) each.
     window : (float, float)
         The outage, s, shaded.
     shown : (float, float), optional
         The time range shown, s (the whole run by default).
     states : sequence of int
-        One panel per state.
+        The states of the columns, one panel each.
     height : float
         Figure height, inches.
     """
     t = np.asarray(t, dtype=float)
+    shape = (t.size, len(states))
     figure, axes = new_figure(1, len(states), height=height, sharex=True)
-    for ax, state in zip(axes[0], states, strict=True):
+    for column, (ax, state) in enumerate(zip(axes[0], states, strict=True)):
         ax.axvspan(*window, color="0.85", lw=0, label="outage")
-        for number, (label, (error, variance)) in enumerate(cases.items()):
+        for number, (label, (rms, spread)) in enumerate(cases.items()):
             color = f"C{number}"
-            rms = rmse(_runs_states(error, f"cases[{label!r}] error"), axis=0)
-            spread = np.sqrt(np.mean(_runs_states(variance, f"cases[{label!r}] variance"), 0))
-            ax.plot(t, rms[:, state], color=color, lw=1.2, label=f"{label}: RMSE")
-            ax.plot(t, spread[:, state], color=color, lw=1.0, ls="--", label=rf"{label}: $\sigma$")
+            rms = _curves(rms, f"cases[{label!r}] rmse", shape)
+            spread = _curves(spread, f"cases[{label!r}] sigma", shape)
+            ax.plot(t, rms[:, column], color=color, lw=1.2, label=f"{label}: RMSE")
+            ax.plot(t, spread[:, column], color=color, lw=1.0, ls="--", label=rf"{label}: $\sigma$")
         ax.set_yscale("log")
         ax.set_xlabel("time [s]")
         ax.set_ylabel(f"{_STATE_SYMBOLS[state]} {_unit(state)}")
@@ -244,44 +238,48 @@ def outage_figure(
 
 def recovery_figure(
     t: ArrayLike,
-    errors: Mapping[str, ArrayLike],
+    within: Mapping[str, ArrayLike],
     *,
     tolerance: float,
     state: int = 2,
     height: float = 3.2,
 ) -> Figure:
-    """After a wrong start: the median of one state's absolute error over the runs, and
-    the fraction of runs whose error is within a tolerance, against time.
+    """After a wrong start: the fraction of the runs whose error of one state is within a
+    tolerance, against time.
 
     Parameters
     ----------
     t : array_like, shape (K,)
         Time, s.
-    errors : mapping of label to array_like, shape (runs, K, 6)
-        Each estimator's errors.
+    within : mapping of label to array_like, shape (K,)
+        Each estimator's fraction of runs within the tolerance, in [0, 1].
     tolerance : float
-        Positive, in the state's unit; a dotted line on the left panel.
+        Positive, in the state's unit (named in the axis label).
     state : int
-        The state drawn (the heading by default).
+        The state (the heading by default).
     height : float
         Figure height, inches.
     """
     if not tolerance > 0:
         raise ValueError(f"tolerance must be positive, got {tolerance}")
     t = np.asarray(t, dtype=float)
-    figure, axes = new_figure(1, 2, height=height, sharex=True)
-    median_ax, within_ax = axes[0]
-    for number, (label, error) in enumerate(errors.items()):
-        size = np.abs(_runs_states(error, f"errors[{label!r}]")[..., state])
-        color = f"C{number}"
-        median_ax.plot(t, np.median(size, axis=0), color=color, lw=1.1, label=label)
-        within_ax.plot(t, np.mean(size <= tolerance, axis=0), color=color, lw=1.1, label=label)
-    median_ax.axhline(tolerance, color="0.2", lw=0.9, ls=":", label="tolerance")
-    median_ax.set_yscale("log")
-    median_ax.set_ylabel(f"median |error of {_STATE_SYMBOLS[state]}| {_unit(state)}")
-    within_ax.set_ylabel("fraction of runs within tolerance [-]")
-    within_ax.set_ylim(-0.02, 1.02)
-    for ax in axes[0]:
-        ax.set_xlabel("time [s]")
-    median_ax.legend(loc="upper right", fontsize=7)
+    figure, axes = new_figure(1, 1, height=height)
+    ax = axes[0, 0]
+    for number, (label, fraction) in enumerate(within.items()):
+        fraction = _curves(fraction, f"within[{label!r}]", t.shape)
+        if np.any((fraction < 0) | (fraction > 1)):
+            raise ValueError(f"within[{label!r}] must be fractions in [0, 1]")
+        ax.plot(t, fraction, color=f"C{number}", lw=1.1, label=label)
+    unit = _unit(state).strip("[]")
+    ax.set_ylabel(f"fraction of runs with |error of {_STATE_SYMBOLS[state]}| ≤ {tolerance:.3g} {unit} [-]")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("time [s]")
+    ax.legend(loc="lower right", fontsize=7)
     return figure
+
+
+def _curves(value: ArrayLike, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
+    return array
