@@ -182,10 +182,11 @@ def compute(run_indices):
         per_run["rejected_spoiled"].append((rejected & changed[case]).sum(axis=1))
         per_run["rejected_early"].append(rejected[:, early].sum(axis=1))
     blocks, shape = len(run_indices), (len(run_indices), BLOCK)
-    kinds = {"nan_times", "not_pd_times", "rejected", "rejected_spoiled", "rejected_early"}
+    counts = {"nan_times", "not_pd_times", "rejected", "rejected_spoiled", "rejected_early"}
+    kinds = {key: np.int32 for key in counts} | {"settle_theta": np.float64}  # grid times
     stored = {
         key: np.stack(values, axis=1)
-        .astype(np.int32 if key in kinds else np.float32)
+        .astype(kinds.get(key, np.float32))
         .reshape(*shape, len(PAIRS), *np.shape(values[0])[1:])
         for key, values in per_run.items()
     }
