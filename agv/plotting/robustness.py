@@ -270,8 +270,8 @@ def recovery_figure(
         if np.any((fraction < 0) | (fraction > 1)):
             raise ValueError(f"within[{label!r}] must be fractions in [0, 1]")
         ax.plot(t, fraction, color=f"C{number}", lw=1.1, label=label)
-    unit = _unit(state).strip("[]")
-    ax.set_ylabel(f"fraction of runs with |error of {_STATE_SYMBOLS[state]}| ≤ {tolerance:.3g} {unit} [-]")
+    within_label = f"|error of {_STATE_SYMBOLS[state]}| ≤ {tolerance:.3g} {_unit(state)[1:-1]}"
+    ax.set_ylabel(f"fraction of runs with {within_label} [-]")
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("time [s]")
     ax.legend(loc="lower right", fontsize=7)
