@@ -49,7 +49,8 @@ def test_rmse_ratio_figure_divides_the_rms_of_each_state_by_the_clean_one():
         np.testing.assert_allclose(ratios[1], 0.5)
         assert ax.get_yscale() == "log" and ax.get_xlabel() == "time [s]"
     assert [ax.get_title() for ax in figure.axes] == [r"$x$", r"$\theta$"]
-    labels = [text.get_text() for text in figure.axes[-1].get_legend().get_texts()]
+    (legend,) = figure.legends  # one legend above the panels, off the data
+    labels = [text.get_text() for text in legend.get_texts()]
     assert labels == ["gate off", "gate on", "ratio 1.5"]
     with pytest.raises(ValueError, match="clean"):
         plotting.rmse_ratio_figure(t, {"a": (clean, clean[0])}, states=(0, 2))
@@ -93,7 +94,7 @@ def test_outage_figure_draws_the_rmse_and_sigma_of_each_column_with_the_window()
     assert (shaded.get_x(), shaded.get_x() + shaded.get_width()) == (12.0, 14.0)
     assert x_ax.get_xlim() == (11.0, 19.0)
     assert "[m]" in x_ax.get_ylabel() and "[m]" in y_ax.get_ylabel()
-    labels = [text.get_text() for text in x_ax.get_legend().get_texts()]
+    labels = [text.get_text() for text in figure.legends[0].get_texts()]
     assert labels == ["outage", "outage: RMSE", r"outage: $\sigma$"]
     with pytest.raises(ValueError, match="sigma"):
         plotting.outage_figure(t, {"outage": (rmse, sigma[:, 0])}, window=(12.0, 14.0))
@@ -108,7 +109,7 @@ def test_recovery_figure_draws_each_filters_fraction_within_the_tolerance():
     np.testing.assert_allclose(ax.lines[0].get_ydata(), within["EKF"])
     np.testing.assert_allclose(ax.lines[1].get_ydata(), within["GS-EKF"])
     assert "0.02 rad" in ax.get_ylabel() and "[-]" in ax.get_ylabel()
-    assert [text.get_text() for text in ax.get_legend().get_texts()] == ["EKF", "GS-EKF"]
+    assert [text.get_text() for text in figure.legends[0].get_texts()] == ["EKF", "GS-EKF"]
     with pytest.raises(ValueError, match="tolerance"):
         plotting.recovery_figure(t, within, tolerance=0.0)
     with pytest.raises(ValueError, match="fractions"):

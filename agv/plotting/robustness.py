@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from agv.faults import changed
 from agv.measurements import Measurements
-from agv.plotting.style import COLORS, SENSOR_LABELS, STATE_LABELS, new_figure
+from agv.plotting.style import COLORS, SENSOR_LABELS, STATE_LABELS, legend_above, new_figure
 
 __all__ = [
     "gate_lockout_figure",
@@ -134,7 +134,7 @@ def rmse_ratio_figure(
         ax.set_title(_STATE_SYMBOLS[state])
         ax.set_xlabel("time [s]")
     axes[0, 0].set_ylabel("RMSE spoiled / RMSE clean [-]")
-    axes[0, -1].legend(loc="upper right", fontsize=7)
+    legend_above(figure, axes[0])
     return figure
 
 
@@ -232,7 +232,7 @@ def outage_figure(
         ax.set_ylabel(f"{_STATE_SYMBOLS[state]} {_unit(state)}")
         if shown is not None:
             ax.set_xlim(*shown)
-    axes[0, 0].legend(loc="upper left", fontsize=7)
+    legend_above(figure, axes[0])
     return figure
 
 
@@ -274,7 +274,7 @@ def recovery_figure(
     ax.set_ylabel(f"fraction of runs with {within_label} [-]")
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("time [s]")
-    ax.legend(loc="lower right", fontsize=7)
+    legend_above(figure, [ax])
     return figure
 
 
