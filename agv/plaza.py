@@ -27,9 +27,13 @@ from types import MappingProxyType
 
 import numpy as np
 import scipy.io
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from agv._checks import positive
 from agv.filters.gaussian import wrap
+from agv.measurements import Measurements
+from agv.scenario import InputProfile
+from agv.unicycle import UnicycleRanges
 
 #: The runs that ship with gtsam.
 RUNS = ("Plaza1", "Plaza2")
@@ -102,6 +106,128 @@ class PlazaRun:
                    np.interp(times, self.truth_times, self.truth[:, 1]),
                    wrap(np.interp(times, self.truth_times, heading))]  # fmt: skip
         return np.stack(columns, axis=-1)
+
+
+#: Standard deviations of the start's error: position, m, and heading, rad. The filters
+#: start at the ground truth's first pose with this uncertainty: a forklift leaves a dock
+#: whose place it knows to about a metre, and its heading to a few degrees.
+START_STD = (1.0, 0.1)
+#: Prior standard deviations of the calibration states: a range scale (radio ranging is
+#: off by a few per cent), a range bias, m, a turn-rate bias, rad/s, and a turn-rate scale.
+CALIBRATION_STD = MappingProxyType(
+    {"range scale": 0.05, "range bias": 3.0, "turn bias": 0.02, "turn scale": 0.05}
+)
+
+
+@dataclass(frozen=True)
+class Noise:
+    """The noise levels of the model: the ranges' and the odometry's.
+
+    The odometry's errors are white noise densities on its speed and turn rate: held
+    over an interval of ``h`` seconds their mean has the variance ``density / h``, so
+    that the same densities serve the 5 Hz odometry of Plaza1 and the 10 Hz of Plaza2.
+
+    Parameters
+    ----------
+    range_std : float
+        Standard deviation of a range's noise, m.
+    speed_density : float
+        Of the speed's error, m^2/s.
+    turn_density : float
+        Of the turn rate's error, rad^2/s.
+    """
+
+    range_std: float
+    speed_density: float
+    turn_density: float
+
+    def __post_init__(self) -> None:
+        for name in ("range_std", "speed_density", "turn_density"):
+            object.__setattr__(self, name, positive(getattr(self, name), name))
+
+    def input_noise_cov(self, interval: float) -> NDArray[np.float64]:
+        """The covariance of the inputs' error held over ``interval`` seconds."""
+        return np.diag([self.speed_density, self.turn_density]) / positive(interval, "interval")
+
+
+@dataclass(frozen=True)
+class RangeSensor:
+    """A beacon's range as the filters read it: its name and noise variance, m^2."""
+
+    name: str
+    variance: float
+
+
+@dataclass(frozen=True, eq=False)
+class PlazaScenario:
+    """A Plaza run as the filters read a scenario (:class:`agv.filters.FilterScenario`).
+
+    Attributes
+    ----------
+    name : str
+    grid : numpy.ndarray, shape (K + 1,)
+        The odometry times, s.
+    inputs : InputProfile
+        The odometry's speed and turn rate, changing at every odometry time.
+    input_noise_cov : numpy.ndarray, shape (2, 2)
+    sensors : tuple of RangeSensor
+    P0 : numpy.ndarray, shape (n, n)
+    """
+
+    name: str
+    grid: NDArray[np.float64]
+    inputs: InputProfile
+    input_noise_cov: NDArray[np.float64]
+    sensors: tuple[RangeSensor, ...]
+    P0: NDArray[np.float64]
+
+
+def measurements(run: PlazaRun) -> Measurements:
+    """The run's ranges as the filters read them, one sensor per beacon."""
+    return Measurements(run.range_times, run.range_sensors, run.range_values)
+
+
+def scenario(run: PlazaRun, system: UnicycleRanges, noise: Noise) -> PlazaScenario:
+    """The filters' scenario of ``run`` under ``system`` with ``noise``.
+
+    The input noise is held over each odometry interval with the covariance of
+    :meth:`Noise.input_noise_cov` at the run's median interval; the initial covariance is
+    :data:`START_STD` on the pose and :data:`CALIBRATION_STD` on the system's
+    calibration states.
+    """
+    if tuple(system.beacons) != run.sensor_names:
+        raise ValueError("system must have the run's beacons, in the run's order")
+    interval = float(np.median(np.diff(run.grid)))
+    values = np.vstack([run.inputs, run.inputs[-1:]])  # the last value holds from the end
+    variances = [
+        *np.square([START_STD[0], START_STD[0], START_STD[1]]),
+        *(_calibration_std(name) ** 2 for name in system.state_names[3:]),
+    ]
+    return PlazaScenario(
+        name=run.name,
+        grid=run.grid,
+        inputs=InputProfile(run.grid, values),
+        input_noise_cov=noise.input_noise_cov(interval),
+        sensors=tuple(RangeSensor(name, noise.range_std**2) for name in run.sensor_names),
+        P0=np.diag(variances),
+    )
+
+
+def _calibration_std(state: str) -> float:
+    return CALIBRATION_STD["range bias" if state.startswith("bias ") else state]
+
+
+def initial_estimate(run: PlazaRun, system: UnicycleRanges) -> NDArray[np.float64]:
+    """Where the filters start: the ground truth's pose at ``t = 0`` followed by the
+    system's known calibration (the calibration states' prior means)."""
+    return np.concatenate([run.truth_at(np.array([0.0]))[0], system.calibration_values()])
+
+
+def pose_errors(run: PlazaRun, t: ArrayLike, x: ArrayLike) -> NDArray[np.float64]:
+    """Estimated poses minus the ground truth at the same times, heading wrapped."""
+    error = np.asarray(x, dtype=float)[..., :3] - run.truth_at(np.asarray(t, dtype=float))
+    error[..., 2] = wrap(error[..., 2])
+    return error
 
 
 def data_file(name: str):
