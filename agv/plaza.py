@@ -223,6 +223,15 @@ def initial_estimate(run: PlazaRun, system: UnicycleRanges) -> NDArray[np.float6
     return np.concatenate([run.truth_at(np.array([0.0]))[0], system.calibration_values()])
 
 
+def dead_reckoning(run: PlazaRun, system: UnicycleRanges) -> NDArray[np.float64]:
+    """The odometry integrated from :func:`initial_estimate` by the system's exact arcs,
+    with nothing else: the path on the run's grid, shape (K + 1, n)."""
+    path = [initial_estimate(run, system)[None]]
+    for u, h in zip(run.inputs, np.diff(run.grid), strict=True):
+        path.append(system.flow(path[-1], u[None], float(h)))
+    return np.concatenate(path)
+
+
 def pose_errors(run: PlazaRun, t: ArrayLike, x: ArrayLike) -> NDArray[np.float64]:
     """Estimated poses minus the ground truth at the same times, heading wrapped."""
     error = np.asarray(x, dtype=float)[..., :3] - run.truth_at(np.asarray(t, dtype=float))

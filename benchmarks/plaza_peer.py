@@ -36,13 +36,6 @@ def position_rmse(run: plaza.PlazaRun, t: np.ndarray, x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum(error[:, :2] ** 2, axis=1))))
 
 
-def dead_reckoning(run: plaza.PlazaRun, system: UnicycleRanges) -> np.ndarray:
-    path = [plaza.initial_estimate(run, system)[None]]
-    for u, h in zip(run.inputs, np.diff(run.grid), strict=True):
-        path.append(system.flow(path[-1], u[None], float(h)))
-    return np.concatenate(path)
-
-
 def timed(function):
     start = time.process_time()
     value = function()
@@ -78,7 +71,7 @@ def one_repeat(run: plaza.PlazaRun, learnt: dict) -> dict[str, tuple[float, floa
     variances = {sensor.name: sensor.variance for sensor in plain.sensors}
     for start_name, start in (
         ("GTSAM", path),
-        ("GTSAM from dead reckoning", dead_reckoning(run, known)),
+        ("GTSAM from dead reckoning", plaza.dead_reckoning(run, known)),
     ):
         solution, seconds = timed(lambda s=start: factor_graph.batch_solution(
             known, run.grid, run.inputs, plain.input_noise_cov, run.range_times, run.range_sensors,

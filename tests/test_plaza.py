@@ -16,14 +16,6 @@ def run(request):
     return plaza.load(request.param)
 
 
-def dead_reckoning(run):
-    model = UnicycleRanges(run.beacons)
-    path = [run.truth_at(np.array([0.0]))]
-    for u, h in zip(run.inputs, np.diff(run.grid), strict=True):
-        path.append(model.flow(path[-1], u[None], h))
-    return np.concatenate(path)
-
-
 def test_shapes_times_and_sensors(run):
     assert run.grid[0] == 0.0 and np.all(np.diff(run.grid) > 0)
     assert run.inputs.shape == (run.grid.size - 1, 2)
@@ -42,7 +34,7 @@ def test_the_inputs_integrate_to_the_dataset_s_own_dead_reckoning_on_plaza2():
     run = plaza.load("Plaza2")
     with plaza.data_file("Plaza2").open("rb") as handle:
         reference = scipy.io.loadmat(handle)["DRp"]
-    path = dead_reckoning(run)
+    path = plaza.dead_reckoning(run, UnicycleRanges(run.beacons))
     assert np.allclose(reference[:, 0] - run.start, run.grid)
     assert np.max(np.hypot(*(path[:, :2] - reference[:, 1:3]).T)) < 0.1
 
