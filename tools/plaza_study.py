@@ -30,37 +30,18 @@ SCALES = np.round(np.linspace(1.0, 1.1, 21), 6)
 BIASES = np.round(np.linspace(-1.0, 3.0, 17), 6)
 
 
-def fit_record(found: learning.Fit) -> dict:
-    return {
-        "range_model": found.range_model,
-        "turn_calibration": found.turn_calibration,
-        "range_std": found.noise.range_std,
-        "speed_density": found.noise.speed_density,
-        "turn_density": found.noise.turn_density,
-        "range_scale": found.range_scale,
-        "range_biases": dict(found.range_biases),
-        "log_likelihood": found.log_likelihood,
-        "parameters": found.parameters,
-        "evaluations": found.evaluations,
-        "cpu_time": found.cpu_time,
-    }
-
-
-def surface(run: plaza.PlazaRun, best: dict) -> np.ndarray:
+def surface(run: plaza.PlazaRun, best: learning.Fit) -> np.ndarray:
     """Log-likelihood over SCALES x BIASES at the noise of ``best``: one batch of biases per
     scale (a common bias ``c`` is the same as ranges ``z - c`` with no bias)."""
     shifted = run.range_values[None] - BIASES[:, None]
     batch = Measurements(run.range_times, run.range_sensors, shifted)
-    noise = plaza.Noise(best["range_std"], best["speed_density"], best["turn_density"])
     values = np.empty((SCALES.size, BIASES.size))
     for i, scale in enumerate(SCALES):
-        system = UnicycleRanges(
-            run.beacons, float(scale), turn_calibration=best["turn_calibration"]
-        )
+        system = UnicycleRanges(run.beacons, float(scale), turn_calibration=best.turn_calibration)
         start = np.broadcast_to(
             plaza.initial_estimate(run, system), (BIASES.size, system.state_size)
         )
-        result = filters.ekf(batch, plaza.scenario(run, system, noise), start,
+        result = filters.ekf(batch, plaza.scenario(run, system, best.noise), start,
                              system=system, store="grid", **filters.PLAIN)  # fmt: skip
         values[i] = result.events.log_likelihood.sum(axis=-1)
         print(f"  scale {scale:.3f}: best bias {BIASES[np.argmax(values[i])]:+.2f} m", flush=True)
@@ -76,10 +57,13 @@ def main() -> None:
     fits = {}
     for model in learning.RANGE_MODELS:
         found = learning.fit(run, model)
-        fits[model] = fit_record(found)
+        fits[model] = found.to_dict()
         print(f"{model}: log-likelihood {found.log_likelihood:.1f}, AIC {found.aic:.1f}, "
               f"{found.evaluations} filter runs, {found.cpu_time:.0f} s", flush=True)  # fmt: skip
-    grid = surface(run, fits["scale"])
+    grid = surface(run, learning.Fit.from_dict(fits["scale"]))
+    # A diagnosis, not an input of the chapter's verdicts: what Plaza2's own likelihood
+    # would learn, to say why Plaza1's values do or do not carry over.
+    held_out = learning.fit(plaza.load("Plaza2"), "scale").to_dict()
     study = {
         "what": "maximum-likelihood fits of the range models on Plaza1, and the likelihood "
         "surface over range scale and common bias at the scale model's noise",
@@ -89,6 +73,7 @@ def main() -> None:
         "cpu_time": time.process_time() - started,
         "run": run.name,
         "fits": fits,
+        "plaza2_own_fit": held_out,
         "surface": {
             "scales": SCALES.tolist(),
             "biases": BIASES.tolist(),
