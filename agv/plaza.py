@@ -239,6 +239,12 @@ def pose_errors(run: PlazaRun, t: ArrayLike, x: ArrayLike) -> NDArray[np.float64
     return error
 
 
+def position_rmse(run: PlazaRun, t: ArrayLike, x: ArrayLike) -> float:
+    """Root-mean-square position error against the ground truth at the times ``t``, m."""
+    error = pose_errors(run, t, x)
+    return float(np.sqrt(np.mean(error[:, 0] ** 2 + error[:, 1] ** 2)))
+
+
 def data_file(name: str):
     """The installed ``gtsam`` package's file of run ``name`` (a Traversable).
 

@@ -23,17 +23,10 @@ import statistics
 import time
 from pathlib import Path
 
-import numpy as np
-
 from agv import factor_graph, filters, plaza
 from agv.unicycle import UnicycleRanges
 
 STUDY = Path("notebooks/data/plaza-learning.json")
-
-
-def position_rmse(run: plaza.PlazaRun, t: np.ndarray, x: np.ndarray) -> float:
-    error = plaza.pose_errors(run, t, x)
-    return float(np.sqrt(np.mean(np.sum(error[:, :2] ** 2, axis=1))))
 
 
 def timed(function):
@@ -57,9 +50,9 @@ def one_repeat(run: plaza.PlazaRun, learnt: dict) -> dict[str, tuple[float, floa
             lambda f=forward: f(ranges, scenario, x0, system=system, **filters.PLAIN)
         )
         smoothed, more = timed(lambda b=backward, r=result: b(r))
-        out[name] = (position_rmse(run, result.t, result.x), seconds)
+        out[name] = (plaza.position_rmse(run, result.t, result.x), seconds)
         out["RTS" if name == "EKF" else "URTS"] = (
-            position_rmse(run, smoothed.t, smoothed.x),
+            plaza.position_rmse(run, smoothed.t, smoothed.x),
             seconds + more,
         )
         if name == "EKF":
@@ -76,7 +69,7 @@ def one_repeat(run: plaza.PlazaRun, learnt: dict) -> dict[str, tuple[float, floa
         solution, seconds = timed(lambda s=start: factor_graph.batch_solution(
             known, run.grid, run.inputs, plain.input_noise_cov, run.range_times, run.range_sensors,
             run.range_values, variances, x0[:3], plain.P0, s))  # fmt: skip
-        out[start_name] = (position_rmse(run, solution.t, solution.x), seconds)
+        out[start_name] = (plaza.position_rmse(run, solution.t, solution.x), seconds)
         out[start_name + " (optimise only)"] = (out[start_name][0], solution.cpu_time)
     return out
 
