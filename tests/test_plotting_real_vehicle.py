@@ -67,8 +67,8 @@ def test_pose_errors_with_their_bands():
 def test_the_comparison_s_ratios_are_to_the_reference():
     results = {"Plaza1": {"RTS": 0.3, "GTSAM": 0.2}, "Plaza2": {"RTS": 0.4, "GTSAM": 0.4}}
     figure = real_vehicle.smoother_comparison_figure(results, reference="GTSAM")
-    heights = [patch.get_height() for patch in figure.axes[1].patches]
-    np.testing.assert_allclose(sorted(heights), [1.0, 1.0, 1.0, 1.5])
+    ratios = np.concatenate([line.get_ydata() for line in figure.axes[1].lines[:2]])
+    np.testing.assert_allclose(sorted(ratios), [1.0, 1.0, 1.0, 1.5])
     # The peer gets a colour of its own, not a role's.
     colors = {patch.get_facecolor() for patch in figure.axes[0].patches}
     assert len(colors) == 2

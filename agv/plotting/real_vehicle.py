@@ -206,11 +206,12 @@ def smoother_comparison_figure(
     positions = np.arange(len(runs))
     for number, label in enumerate(labels):
         color = _color(label, number)
-        values = np.array([results[run][label] for run in runs])
+        values = np.array([results[run][label] for run in runs], dtype=float)
         ratios = values / np.array([results[run][reference] for run in runs])
         offset = positions + (number - (len(labels) - 1) / 2) * width
         axes[0, 0].bar(offset, values, width, color=color, label=label)
-        axes[0, 1].bar(offset, ratios, width, color=color, label=label)
+        # Ratios near 1 as points: a bar from 0 would hide their differences.
+        axes[0, 1].plot(offset, ratios, "o", color=color, ms=7, label=label)
     axes[0, 1].axhline(1.0, color="0.3", lw=0.8)
     for ax in axes[0]:
         ax.set_xticks(positions, runs)
