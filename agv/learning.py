@@ -46,6 +46,7 @@ RANGE_MODELS = MappingProxyType(
 #: Where every fit starts, whatever the run: a range noise of 1 m, odometry noise densities
 #: of 0.01 m^2/s and 1e-4 rad^2/s, an exact scale and no bias.
 START = {"range_std": 1.0, "speed_density": 1e-2, "turn_density": 1e-4, "scale": 1.0}
+_NOISE = ("range_std", "speed_density", "turn_density")
 #: Step of the optimiser's finite differences, in the log of a noise level and in a
 #: scale or bias.
 STEP = 1e-5
@@ -161,6 +162,7 @@ def fit(
     range_model: str,
     *,
     turn_calibration: TurnCalibration = "bias and scale",
+    start: Fit | None = None,
     max_iterations: int = 200,
 ) -> Fit:
     """The noise levels and the range calibration that maximise the EKF's likelihood.
@@ -173,6 +175,10 @@ def fit(
     turn_calibration : str
         The turn-rate states the filter estimates meanwhile (with their priors,
         :data:`agv.plaza.CALIBRATION_STD`); they are not parameters of the fit.
+    start : Fit, optional
+        Where to start: a smaller model's fit, for a model that nests it (its noise, scale
+        and the mean of its biases), so that the larger fit starts where the smaller one
+        ended and cannot end below it; :data:`START` by default.
     max_iterations : int
         Of L-BFGS-B.
 
@@ -183,9 +189,13 @@ def fit(
     if range_model not in RANGE_MODELS:
         raise ValueError(f"range_model must be one of {tuple(RANGE_MODELS)}, got {range_model!r}")
     scaled, biases = RANGE_MODELS[range_model]
-    count = {"none": 0, "one": 1, "each": len(run.sensor_names)}[biases]
-    start = [np.log(START["range_std"]), np.log(START["speed_density"]),
-             np.log(START["turn_density"])] + [START["scale"]] * scaled + [0.0] * count  # fmt: skip
+    if start is None:
+        noise, scale, bias = Noise(*(START[name] for name in _NOISE)), START["scale"], {}
+    else:
+        noise, scale, bias = start.noise, start.range_scale, dict(start.range_biases)
+    offsets = [bias.get(name, 0.0) for name in run.sensor_names]
+    initial = [np.log(getattr(noise, name)) for name in _NOISE] + [scale] * scaled
+    initial += {"none": [], "one": [float(np.mean(offsets))], "each": offsets}[biases]
     evaluations = [0]
 
     def negative(theta: np.ndarray) -> float:
@@ -197,7 +207,7 @@ def fit(
     begin = time.process_time()
     outcome = minimize(
         negative,
-        np.array(start),
+        np.array(initial),
         method="L-BFGS-B",
         options={"eps": STEP, "ftol": TOLERANCE, "maxiter": int(max_iterations)},
     )
@@ -210,7 +220,7 @@ def fit(
         range_scale=scale,
         range_biases=offsets,
         log_likelihood=-float(outcome.fun),
-        parameters=len(start),
+        parameters=len(initial),
         evaluations=evaluations[0],
         cpu_time=time.process_time() - begin,
     )

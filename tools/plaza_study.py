@@ -25,6 +25,8 @@ from agv.measurements import Measurements
 from agv.unicycle import UnicycleRanges
 
 OUT = Path("notebooks/data/plaza-learning.json")
+#: The model each range model nests, whose fit it starts from.
+NESTS = {"biases": "bias", "scale and bias": "scale", "scale and biases": "scale and bias"}
 #: The likelihood surface's grid: range scales and common biases, m.
 SCALES = np.round(np.linspace(1.0, 1.1, 21), 6)
 BIASES = np.round(np.linspace(-1.0, 3.0, 17), 6)
@@ -54,16 +56,18 @@ def main() -> None:
     arguments = parser.parse_args()
     run = plaza.load("Plaza1")
     started = time.process_time()
-    fits = {}
+    found: dict[str, learning.Fit] = {}
     for model in learning.RANGE_MODELS:
-        found = learning.fit(run, model)
-        fits[model] = found.to_dict()
-        print(f"{model}: log-likelihood {found.log_likelihood:.1f}, AIC {found.aic:.1f}, "
-              f"{found.evaluations} filter runs, {found.cpu_time:.0f} s", flush=True)  # fmt: skip
-    grid = surface(run, learning.Fit.from_dict(fits["scale"]))
+        # A larger model starts where the one it nests ended (NESTS), so that it cannot end
+        # below it and their likelihood-ratio test compares two optima.
+        fit = found[model] = learning.fit(run, model, start=found.get(NESTS.get(model, "")))
+        print(f"{model}: log-likelihood {fit.log_likelihood:.1f}, AIC {fit.aic:.1f}, "
+              f"{fit.evaluations} filter runs, {fit.cpu_time:.0f} s", flush=True)  # fmt: skip
+    fits = {model: fit.to_dict() for model, fit in found.items()}
+    grid = surface(run, found["scale"])
     # A diagnosis, not an input of the chapter's verdicts: what Plaza2's own likelihood
     # would learn, to say why Plaza1's values do or do not carry over.
-    held_out = learning.fit(plaza.load("Plaza2"), "scale").to_dict()
+    held_out = learning.fit(plaza.load("Plaza2"), "scale", start=found["scale"]).to_dict()
     study = {
         "what": "maximum-likelihood fits of the range models on Plaza1, and the likelihood "
         "surface over range scale and common bias at the scale model's noise",
