@@ -327,14 +327,14 @@ def load(name: str) -> PlazaRun:
     # the ground truth are like the others': they are sorted in (stably). Three pairs of
     # ranges share a time (two to one beacon with different values, 41.66 and 41.64 m,
     # 49.12 and 48.47 m): both are kept, as two samples of one instant. Plaza1's ranges
-    # also stop for 96.8 s at 947 s and for 16 to 17 s twice; the filters predict through.
+    # also stop for 96.8 s at 947 s and for 16 to 18 s twice; the filters predict through.
     order = np.argsort(ranges[:, 0], kind="stable")
     ranges = ranges[order]
     range_times = ranges[:, 0] - start
     # The ranges are biased, and the bias grows with the range: against the ground truth
     # a range reads 1.070 times the distance (per beacon 1.068 to 1.071 on both runs, with
-    # an intercept within 0.1 m), with a residual of 0.54 to 0.56 m, white (lag-one
-    # autocorrelation within 0.08) and no sample beyond 3.5 of its standard deviations.
+    # an intercept within 0.11 m), with a residual of 0.54 to 0.56 m, white (lag-one
+    # autocorrelation within 0.09) and no sample beyond 3.5 of its standard deviations.
     # The loader keeps the raw ranges: estimating the bias is the filters' job.
     range_sensors = np.array([f"range_{int(i)}" for i in ranges[:, 2]])
 
