@@ -25,6 +25,8 @@ from agv.plotting.filtering import *  # noqa: F403
 from agv.plotting.filtering import __all__ as _filtering_names
 from agv.plotting.kalman import *  # noqa: F403
 from agv.plotting.kalman import __all__ as _kalman_names
+from agv.plotting.real_vehicle import *  # noqa: F403
+from agv.plotting.real_vehicle import __all__ as _real_vehicle_names
 from agv.plotting.robustness import *  # noqa: F403
 from agv.plotting.robustness import __all__ as _robustness_names
 from agv.plotting.style import *  # noqa: F403
@@ -42,4 +44,5 @@ __all__ = [
     *_consistency_names,
     *_robustness_names,
     *_bound_names,
+    *_real_vehicle_names,
 ]

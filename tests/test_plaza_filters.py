@@ -1,0 +1,60 @@
+"""The Plaza runs through the book's own filters: the scenario they read, and what they find."""
+
+import numpy as np
+import pytest
+
+from agv import filters, plaza
+from agv.filters.gaussian import wrap
+from agv.unicycle import UnicycleRanges
+
+NOISE = plaza.Noise(range_std=0.55, speed_density=4e-3, turn_density=1.5e-6)
+
+
+@pytest.fixture(scope="module")
+def run():
+    return plaza.load("Plaza2")
+
+
+def test_the_scenario_is_one_the_filters_read(run):
+    model = UnicycleRanges(run.beacons, 1.07, turn_calibration="bias and scale")
+    scenario = plaza.scenario(run, model, NOISE)
+    assert isinstance(scenario, filters.FilterScenario)
+    np.testing.assert_array_equal(scenario.grid, run.grid)
+    np.testing.assert_array_equal(scenario.inputs(run.grid[:-1]), run.inputs)
+    h = np.median(np.diff(run.grid))
+    np.testing.assert_allclose(np.diag(scenario.input_noise_cov), [4e-3 / h, 1.5e-6 / h])
+    assert [s.name for s in scenario.sensors] == list(run.beacons)
+    assert all(s.variance == pytest.approx(0.55**2) for s in scenario.sensors)
+    std = np.sqrt(np.diag(scenario.P0))
+    np.testing.assert_allclose(std, [*plaza.START_STD[:1] * 2, plaza.START_STD[1], 0.02, 0.05])
+    start = plaza.initial_estimate(run, model)
+    np.testing.assert_allclose(start[:3], run.truth_at(np.array([0.0]))[0])
+    np.testing.assert_array_equal(start[3:], [0.0, 0.0])
+    with pytest.raises(ValueError, match="beacons"):
+        plaza.scenario(run, UnicycleRanges({"range_0": (0.0, 0.0)}), NOISE)
+
+
+def test_the_measurements_are_the_ranges_by_beacon(run):
+    ranges = plaza.measurements(run)
+    assert len(ranges) == run.range_values.size
+    assert set(ranges.sensors) == set(run.beacons)
+
+
+def test_the_filter_finds_the_turn_rate_calibration_the_ground_truth_shows(run):
+    # The ground truth's heading against the odometry's over each interval: a line in
+    # (omega h, h) whose slope is 1 + k and intercept b. The filter sees only the ranges.
+    steps = np.diff(np.unwrap(run.truth_at(run.grid)[:, 2]))
+    h = np.diff(run.grid)
+    (gain, bias), *_ = np.linalg.lstsq(np.c_[run.inputs[:, 1] * h, h], steps, rcond=None)
+    model = UnicycleRanges(run.beacons, 1.07, turn_calibration="bias and scale")
+    scenario, start = plaza.scenario(run, model, NOISE), plaza.initial_estimate(run, model)
+    result = filters.ekf(plaza.measurements(run), scenario, start, system=model, **filters.PLAIN)
+    found, std = result.x[-1, 3:], np.sqrt(np.diag(result.P[-1])[3:])
+    assert abs(found[0] - bias) < 3 * std[0]
+    assert abs(found[1] - (gain - 1)) < 3 * std[1]
+    # And the path: far better than the odometry alone.
+    dead = plaza.position_rmse(
+        run, run.grid, plaza.dead_reckoning(run, UnicycleRanges(run.beacons))
+    )
+    assert plaza.position_rmse(run, result.t, result.x) < min(0.5, dead / 20)
+    assert np.all(np.abs(wrap(result.x[:, 2] - run.truth_at(result.t)[:, 2])) < 0.3)
