@@ -46,7 +46,8 @@ RANGE_MODELS = MappingProxyType(
 #: Where every fit starts, whatever the run: a range noise of 1 m, odometry noise densities
 #: of 0.01 m^2/s and 1e-4 rad^2/s, an exact scale and no bias.
 START = {"range_std": 1.0, "speed_density": 1e-2, "turn_density": 1e-4, "scale": 1.0}
-_NOISE = ("range_std", "speed_density", "turn_density")
+#: The noise levels a fit frees (as their logarithms), in the order of :class:`agv.plaza.Noise`.
+NOISE_NAMES = ("range_std", "speed_density", "turn_density")
 #: Step of the optimiser's finite differences, in the log of a noise level and in a
 #: scale or bias.
 STEP = 1e-5
@@ -190,11 +191,11 @@ def fit(
         raise ValueError(f"range_model must be one of {tuple(RANGE_MODELS)}, got {range_model!r}")
     scaled, biases = RANGE_MODELS[range_model]
     if start is None:
-        noise, scale, bias = Noise(*(START[name] for name in _NOISE)), START["scale"], {}
+        noise, scale, bias = Noise(*(START[name] for name in NOISE_NAMES)), START["scale"], {}
     else:
         noise, scale, bias = start.noise, start.range_scale, dict(start.range_biases)
     offsets = [bias.get(name, 0.0) for name in run.sensor_names]
-    initial = [np.log(getattr(noise, name)) for name in _NOISE] + [scale] * scaled
+    initial = [np.log(getattr(noise, name)) for name in NOISE_NAMES] + [scale] * scaled
     initial += {"none": [], "one": [float(np.mean(offsets))], "each": offsets}[biases]
     evaluations = [0]
 

@@ -26,6 +26,11 @@ It defines two names and nothing is run on import:
     per run along its first axis. Run ``i`` must draw its randomness from ``META["seed"]``
     and ``i`` alone, for instance through :func:`run_seeds`, so that a run computed in
     another chunk, or alone by the test, is the same run.
+``check(study) -> list[str]``, optional
+    For a study whose every run is too heavy to recompute in a test (an optimisation of
+    tens of CPU minutes): a cheaper check of the stored runs (the objective evaluated
+    again at a stored optimum, say), returning what disagrees. :func:`recompute` calls it
+    instead of recomputing the check runs; the script's docstring says why it suffices.
 
 Why a tolerance
 ---------------
@@ -174,6 +179,8 @@ def load_script(name: str, directory: Path | None = None) -> ModuleType:
     run_seeds(meta["seed"], [])
     if not callable(getattr(module, "compute", None)):
         raise ValueError(f"study {name!r}: no compute(run_indices) function")
+    if hasattr(module, "check") and not callable(module.check):
+        raise ValueError(f"study {name!r}: check must be a function check(study)")
     for index in check_runs(meta):
         if not 0 <= index < meta["runs"]:
             raise ValueError(f"study {name!r}: check run {index} outside 0..{meta['runs'] - 1}")
@@ -368,7 +375,8 @@ def recompute(name: str, directory: Path | None = None) -> list[str]:
     """Recompute a stored study's check runs; return what disagrees (empty: all agree).
 
     Each array of each check run is compared with the stored one, to the study's
-    ``rtol`` and ``atol``, in a single call of ``compute`` over those runs.
+    ``rtol`` and ``atol``, in a single call of ``compute`` over those runs; a script that
+    defines ``check(study)`` is checked by it instead.
     """
     study = load(name, directory)
     module = load_script(name, directory)
@@ -381,6 +389,8 @@ def recompute(name: str, directory: Path | None = None) -> list[str]:
             )
     if problems:
         return problems
+    if hasattr(module, "check"):
+        return list(module.check(study))
     indices = check_runs(study.meta)
     rtol, atol = tolerance(study.meta)
     fresh = compute_runs(module, indices)
