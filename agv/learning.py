@@ -90,32 +90,6 @@ class Fit:
     evaluations: int = 0
     cpu_time: float = 0.0
 
-    def to_dict(self) -> dict:
-        """The fit as plain numbers and strings (for a JSON file)."""
-        return {
-            "run": self.run,
-            "range_model": self.range_model,
-            "turn_calibration": self.turn_calibration,
-            "range_std": self.noise.range_std,
-            "speed_density": self.noise.speed_density,
-            "turn_density": self.noise.turn_density,
-            "range_scale": self.range_scale,
-            "range_biases": dict(self.range_biases),
-            "log_likelihood": self.log_likelihood,
-            "parameters": self.parameters,
-            "evaluations": self.evaluations,
-            "cpu_time": self.cpu_time,
-        }
-
-    @classmethod
-    def from_dict(cls, record: Mapping) -> Fit:
-        """The fit that :meth:`to_dict` wrote."""
-        fields = dict(record)
-        noise = Noise(
-            *(fields.pop(name) for name in ("range_std", "speed_density", "turn_density"))
-        )
-        return cls(noise=noise, **fields)
-
     @property
     def aic(self) -> float:
         """Akaike's information criterion, ``2 p - 2 log L``: lower is better."""

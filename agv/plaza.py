@@ -29,8 +29,11 @@ import numpy as np
 import scipy.io
 from numpy.typing import ArrayLike, NDArray
 
+from agv import factor_graph
 from agv._checks import positive
+from agv.batch_means import mean_interval
 from agv.filters.gaussian import wrap
+from agv.filters.result import FilterResult
 from agv.measurements import Measurements
 from agv.scenario import InputProfile
 from agv.unicycle import UnicycleRanges
@@ -243,6 +246,58 @@ def position_rmse(run: PlazaRun, t: ArrayLike, x: ArrayLike) -> float:
     """Root-mean-square position error against the ground truth at the times ``t``, m."""
     error = pose_errors(run, t, x)
     return float(np.sqrt(np.mean(error[:, 0] ** 2 + error[:, 1] ** 2)))
+
+
+def summary(run: PlazaRun, result: FilterResult) -> dict[str, float | tuple[float, float, float]]:
+    """A filter's accuracy and consistency on ``run`` against its ground truth.
+
+    Returns
+    -------
+    dict
+        ``"rmse"`` and ``"largest"``, the position error's root mean square and maximum over
+        the grid, m; ``"heading_rmse"``, rad; ``"nees"``, the mean position NEES over the
+        grid divided by its 2 degrees of freedom, and ``"nis"``, the mean NIS per range
+        over the events that used one, each as ``(mean, low, high)`` with the 95 %
+        batch-means interval of :func:`agv.batch_means.mean_interval` (the terms of a run
+        are autocorrelated); ``"rejected"``, the share of the ranges the filter's gate
+        rejected, %.
+    """
+    error = pose_errors(run, result.t, result.x)
+    distance = np.hypot(error[:, 0], error[:, 1])
+    position = error[:, :2]
+    nees = np.einsum("ki,kij,kj->k", position, np.linalg.inv(result.P[:, :2, :2]), position)
+    events = result.events
+    used = events.dof > 0
+    return {
+        "rmse": float(np.sqrt(np.mean(distance**2))),
+        "heading_rmse": float(np.sqrt(np.mean(error[:, 2] ** 2))),
+        "largest": float(distance.max()),
+        "nees": mean_interval(nees / 2),
+        "nis": mean_interval(events.nis[used] / events.dof[used]),
+        "rejected": float(100 * np.count_nonzero(events.rejected) / run.range_values.size),
+    }
+
+
+def batch_solution(
+    run: PlazaRun, system: UnicycleRanges, noise: Noise, initial: ArrayLike
+) -> factor_graph.BatchSolution:
+    """GTSAM's batch solution of ``run`` under ``system`` (calibrations known) with
+    ``noise``, started from the path ``initial`` (:func:`agv.factor_graph.batch_solution`
+    with the filters' scenario: the same input noise, range variances and prior)."""
+    fixed = scenario(run, system, noise)
+    return factor_graph.batch_solution(
+        system,
+        run.grid,
+        run.inputs,
+        fixed.input_noise_cov,
+        run.range_times,
+        run.range_sensors,
+        run.range_values,
+        {sensor.name: sensor.variance for sensor in fixed.sensors},
+        initial_estimate(run, system),
+        fixed.P0,
+        initial,
+    )
 
 
 def data_file(name: str):

@@ -1,8 +1,8 @@
 """The book's smoothers beside GTSAM's batch solution on the Plaza runs, in one process.
 
 Run from the repository root: ``.venv/bin/python benchmarks/plaza_peer.py [--repeats 5]``.
-Both runs, with what the likelihood learnt on Plaza1 (``notebooks/data/plaza-learning.json``,
-the range scale model) applied unchanged:
+Both runs, with what the likelihood learnt on Plaza1 (the stored study ``plaza_fits``, its
+range scale model) applied unchanged:
 
 * the EKF and its RTS smoother, the UKF and its unscented RTS smoother (one Gaussian, no
   gate: the model the factor graph also has), with the turn-rate calibration as states;
@@ -18,15 +18,11 @@ graph's construction and without it.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import time
-from pathlib import Path
 
-from agv import factor_graph, filters, plaza
+from agv import filters, learning, plaza, studies
 from agv.unicycle import UnicycleRanges
-
-STUDY = Path("notebooks/data/plaza-learning.json")
 
 
 def timed(function):
@@ -35,9 +31,9 @@ def timed(function):
     return value, time.process_time() - start
 
 
-def one_repeat(run: plaza.PlazaRun, learnt: dict) -> dict[str, tuple[float, float]]:
-    noise = plaza.Noise(learnt["range_std"], learnt["speed_density"], learnt["turn_density"])
-    system = UnicycleRanges(run.beacons, learnt["range_scale"], turn_calibration="bias and scale")
+def one_repeat(run: plaza.PlazaRun, learnt: learning.Fit) -> dict[str, tuple[float, float]]:
+    noise = learnt.noise
+    system = learnt.system(run.beacons)
     scenario = plaza.scenario(run, system, noise)
     ranges = plaza.measurements(run)
     x0 = plaza.initial_estimate(run, system)
@@ -58,17 +54,13 @@ def one_repeat(run: plaza.PlazaRun, learnt: dict) -> dict[str, tuple[float, floa
         if name == "EKF":
             path, turn = smoothed.x[:, :3], smoothed.x[-1, 3:]
     known = UnicycleRanges(
-        run.beacons, learnt["range_scale"], turn_bias=float(turn[0]), turn_scale=float(turn[1])
+        run.beacons, learnt.range_scale, turn_bias=float(turn[0]), turn_scale=float(turn[1])
     )
-    plain = plaza.scenario(run, known, noise)
-    variances = {sensor.name: sensor.variance for sensor in plain.sensors}
     for start_name, start in (
         ("GTSAM", path),
         ("GTSAM from dead reckoning", plaza.dead_reckoning(run, known)),
     ):
-        solution, seconds = timed(lambda s=start: factor_graph.batch_solution(
-            known, run.grid, run.inputs, plain.input_noise_cov, run.range_times, run.range_sensors,
-            run.range_values, variances, x0[:3], plain.P0, s))  # fmt: skip
+        solution, seconds = timed(lambda s=start: plaza.batch_solution(run, known, noise, s))
         out[start_name] = (plaza.position_rmse(run, solution.t, solution.x), seconds)
         out[start_name + " (optimise only)"] = (out[start_name][0], solution.cpu_time)
     return out
@@ -78,7 +70,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     arguments = parser.parse_args()
-    learnt = json.loads(STUDY.read_text())["fits"]["scale"]
+    learnt = studies.load_script("plaza_fits").stored_fit(studies.load("plaza_fits"), 0)
     runs = [plaza.load(name) for name in plaza.RUNS]
     one_repeat(runs[1], learnt)  # warm-up: imports, caches
     records = {run.name: [] for run in runs}

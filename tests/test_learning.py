@@ -73,11 +73,10 @@ def test_the_fit_finds_the_scale_and_the_range_noise(run):
     )
     assert found.parameters == 4 and found.aic == pytest.approx(8 - 2 * found.log_likelihood)
     assert found.system(BEACONS).range_scale == found.range_scale
-    # A model that nests it, started where it ended, ends no lower; and the round trip.
+    # A model that nests it, started where it ended, ends no lower.
     larger = learning.fit(run, "scale and bias", turn_calibration="none", start=found,
                           max_iterations=3)  # fmt: skip
     assert larger.log_likelihood >= found.log_likelihood and larger.parameters == 5
-    assert learning.Fit.from_dict(larger.to_dict()) == larger
 
 
 def test_the_likelihood_ratio_test():

@@ -58,3 +58,11 @@ def test_the_filter_finds_the_turn_rate_calibration_the_ground_truth_shows(run):
     )
     assert plaza.position_rmse(run, result.t, result.x) < min(0.5, dead / 20)
     assert np.all(np.abs(wrap(result.x[:, 2] - run.truth_at(result.t)[:, 2])) < 0.3)
+    # The summary says the same: its RMSE is position_rmse's, and with no gate nothing is
+    # rejected; the NEES and NIS are means inside their intervals.
+    summary = plaza.summary(run, result)
+    assert summary["rmse"] == pytest.approx(plaza.position_rmse(run, result.t, result.x))
+    assert summary["rejected"] == 0.0 and summary["largest"] > summary["rmse"]
+    for key in ("nees", "nis"):
+        mean, low, high = summary[key]
+        assert 0 < low < mean < high

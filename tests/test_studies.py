@@ -152,3 +152,25 @@ def test_compute_must_return_one_row_per_run(tmp_path):
         studies.run("short", directory=tmp_path, progress=False)
     with pytest.raises(ValueError, match="seed"):
         studies.run_seeds(-1, [0])
+
+
+def test_a_script_with_a_check_is_checked_by_it(folder, tmp_path):
+    """A study too heavy to recompute defines check(study); recompute calls it instead of
+    recomputing the check runs, and reports what it finds."""
+    check = """
+
+def check(study):
+    return [] if study["end"].shape == (5, 6) else ["wrong shape"]
+"""
+    (tmp_path / "data").mkdir()
+    for suffix in (".npz", ".json"):
+        source = studies.data_paths("small", folder)[0].with_suffix(suffix)
+        (tmp_path / "data" / source.name).write_bytes(source.read_bytes())
+    (tmp_path / "small.py").write_text(textwrap.dedent(SMALL) + check, encoding="utf-8")
+    assert studies.recompute("small", tmp_path) == []
+    failing = check.replace("(5, 6)", "(5, 7)")
+    (tmp_path / "small.py").write_text(textwrap.dedent(SMALL) + failing, encoding="utf-8")
+    assert studies.recompute("small", tmp_path) == ["wrong shape"]
+    (tmp_path / "small.py").write_text(textwrap.dedent(SMALL) + "\ncheck = 1\n")
+    with pytest.raises(ValueError, match="check must be a function"):
+        studies.load_script("small", tmp_path)
