@@ -52,8 +52,9 @@ NOISE_NAMES = ("range_std", "speed_density", "turn_density")
 #: scale or bias.
 STEP = 1e-5
 #: The optimiser stops when an iteration improves the log-likelihood by less than this
-#: fraction of it (3e-4 on a run's 3000): far below what the parameters' uncertainty moves.
-TOLERANCE = 1e-7
+#: fraction of it (3e-3 on a run's 3000): far below what the parameters' uncertainty moves
+#: (a likelihood-ratio test at 5 % needs a change of 1.9 for one parameter).
+TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ CASES = (
     ("no turn-rate states", "Plaza2", 0, ("none", "none"), "plain"),
     ("learnt", "Plaza1", 0, ("none", "bias and scale"), "default"),
     ("learnt", "Plaza2", 0, ("none", "bias and scale"), "default"),
-    ("Plaza2's own fit", "Plaza2", 5, ("none", "bias and scale"), "plain"),
+    ("Plaza2's own fit", "Plaza2", 2, ("none", "bias and scale"), "plain"),
     ("scale as a state", "Plaza1", 0, ("scale", "bias and scale"), "plain"),
     ("scale as a state", "Plaza2", 0, ("scale", "bias and scale"), "plain"),
     ("biases as states", "Plaza2", 0, ("biases", "bias and scale"), "plain"),

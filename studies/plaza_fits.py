@@ -2,13 +2,16 @@
 
 Each run of this study is one maximum-likelihood fit by :func:`agv.learning.fit` (the
 filter with one Gaussian and no gate, the turn-rate calibration estimated as states
-meanwhile): the five range models of :data:`agv.learning.RANGE_MODELS` on Plaza1, and the
-scale model on Plaza2, which is a diagnosis of what carries over from one run to the other,
-not an input of the chapter's verdicts. A model that nests a smaller one starts where the
-smaller one's fit ended (:data:`FITS`), so that their likelihood-ratio test compares two
-optima; :func:`compute` fits a run's predecessors too, so that any run can be computed
-alone, and the two chains (runs 0-2 and 3-5) are the two chunks that ``make study
-WORKERS=2`` computes side by side. Nothing is random: the seed is unused.
+meanwhile): four range models of :data:`agv.learning.RANGE_MODELS` on Plaza1 (a scale,
+a scale and one bias, one bias, a bias per beacon; a scale with a bias per beacon, the
+costliest fit, is left out: the scale's one bias already tests whether an offset is
+needed beside it), and the scale model on Plaza2, which is a diagnosis of what carries
+over from one run to the other, not an input of the chapter's verdicts. A model that
+nests a smaller one starts where the smaller one's fit ended (:data:`FITS`), so that
+their likelihood-ratio test compares two optima; :func:`compute` fits a run's
+predecessors too, so that any run can be computed alone, and runs 0-2 and 3-4 are the
+two chunks that ``make study WORKERS=2`` computes side by side. Nothing is random: the
+seed is unused.
 
 A fit costs 5 to 25 CPU minutes, too long to repeat in a test, so :func:`check` does not
 recompute a run: it recomputes the log-likelihood at two stored optima (Plaza1's scale
@@ -26,15 +29,14 @@ from agv import learning, plaza
 FITS = (
     ("Plaza1", "scale", None),
     ("Plaza1", "scale and bias", 0),
-    ("Plaza1", "scale and biases", 1),
+    ("Plaza2", "scale", None),
     ("Plaza1", "bias", None),
     ("Plaza1", "biases", 3),
-    ("Plaza2", "scale", None),
 )
 #: The order of the range biases' columns: the beacons' sensor names, the same on both runs.
 SENSORS = ("range_0", "range_1", "range_5", "range_6")
 #: The runs whose stored optimum check() evaluates again.
-CHECKED = (0, 5)
+CHECKED = (0, 2)
 RTOL = 1e-9
 
 META = {
