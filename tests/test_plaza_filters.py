@@ -40,12 +40,19 @@ def test_the_measurements_are_the_ranges_by_beacon(run):
     assert set(ranges.sensors) == set(run.beacons)
 
 
-def test_the_filter_finds_the_turn_rate_calibration_the_ground_truth_shows(run):
-    # The ground truth's heading against the odometry's over each interval: a line in
-    # (omega h, h) whose slope is 1 + k and intercept b. The filter sees only the ranges.
+@pytest.fixture(scope="module")
+def turn_truth(run):
+    """The ground truth's heading against the odometry's over each interval: a line in
+    (omega h, h) whose slope is 1 + k and intercept b."""
     steps = np.diff(np.unwrap(run.truth_at(run.grid)[:, 2]))
     h = np.diff(run.grid)
     (gain, bias), *_ = np.linalg.lstsq(np.c_[run.inputs[:, 1] * h, h], steps, rcond=None)
+    return gain, bias
+
+
+def test_the_filter_finds_the_turn_rate_calibration_the_ground_truth_shows(run, turn_truth):
+    # The filter sees only the ranges.
+    gain, bias = turn_truth
     model = UnicycleRanges(run.beacons, 1.07, turn_calibration="bias and scale")
     scenario, start = plaza.scenario(run, model, NOISE), plaza.initial_estimate(run, model)
     result = filters.ekf(plaza.measurements(run), scenario, start, system=model, **filters.PLAIN)
@@ -66,3 +73,15 @@ def test_the_filter_finds_the_turn_rate_calibration_the_ground_truth_shows(run):
     for key in ("nees", "nis"):
         mean, low, high = summary[key]
         assert 0 < low < mean < high
+
+
+def test_the_batch_solution_from_dead_reckoning_finds_the_path(run, turn_truth):
+    # GTSAM with the filters' scenario, the turn rate calibrated as the ground truth says,
+    # started from the odometry alone: metres off at first, decimetres at the end.
+    gain, bias = turn_truth
+    model = UnicycleRanges(run.beacons, 1.07, turn_bias=bias, turn_scale=gain - 1)
+    start = plaza.dead_reckoning(run, model)
+    solution = plaza.batch_solution(run, model, NOISE, start)
+    np.testing.assert_array_equal(solution.t, run.grid)
+    assert plaza.position_rmse(run, run.grid, start) > 2
+    assert plaza.position_rmse(run, solution.t, solution.x) < 0.5
