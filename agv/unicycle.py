@@ -52,19 +52,28 @@ _SERIES_BELOW = 1e-2
 
 def sinc(a: NDArray[np.float64]) -> NDArray[np.float64]:
     """``sin(a) / a``, 1 at ``a = 0``."""
-    return np.sinc(a / np.pi)
+    return sinc_and_derivative(a)[0]
 
 
 def sinc_derivative(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``d/da sin(a) / a = (cos(a) - sin(a) / a) / a``, by its series near 0 (where the
-    closed form cancels): ``-a/3 + a^3/30 - a^5/840``, whose next term is below 1e-18 there."""
+    """``d/da sin(a) / a = (cos(a) - sin(a) / a) / a``."""
+    return sinc_and_derivative(a)[1]
+
+
+def sinc_and_derivative(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``sin(a) / a`` and its derivative from one sine and one cosine (the filters call the
+    flow some ten thousand times a run). Near 0, where the closed forms cancel, their series:
+    ``1 - a^2/6 + a^4/120 - a^6/5040`` and ``-a/3 + a^3/30 - a^5/840``, whose next terms are
+    below 1e-18 there."""
     a = np.asarray(a, dtype=float)
     small = np.abs(a) < _SERIES_BELOW
     safe = np.where(small, 1.0, a)
-    closed = (np.cos(safe) - np.sin(safe) / safe) / safe
+    sine = np.sin(safe) / safe
     a2 = a * a
-    series = a * (-1.0 / 3.0 + a2 * (1.0 / 30.0 - a2 / 840.0))
-    return np.where(small, series, closed)
+    value = np.where(small, 1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 / 5040.0)), sine)
+    closed = (np.cos(safe) - sine) / safe
+    derivative = np.where(small, a * (-1.0 / 3.0 + a2 * (1.0 / 30.0 - a2 / 840.0)), closed)
+    return value, derivative
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,7 +146,7 @@ class UnicycleRanges:
         """The range sensors, in the order of ``beacons``."""
         return tuple(self.beacons)
 
-    @property
+    @cached_property
     def range_state_names(self) -> tuple[str, ...]:
         """Names of the range calibration's states, after the pose."""
         return {
@@ -147,20 +156,25 @@ class UnicycleRanges:
             "biases": tuple(f"bias {name}" for name in self.beacons),
         }[self.range_calibration]
 
-    @property
+    @cached_property
     def turn_state_names(self) -> tuple[str, ...]:
         """Names of the turn-rate calibration's states, after the range calibration's."""
         return {"none": (), "bias": ("turn bias",), "bias and scale": ("turn bias", "turn scale")}[
             self.turn_calibration
         ]
 
-    @property
+    # Cached: the filters ask for these at every step (the model is frozen).
+    @cached_property
     def state_names(self) -> tuple[str, ...]:
         return (*POSE_NAMES, *self.range_state_names, *self.turn_state_names)
 
-    @property
+    @cached_property
     def state_size(self) -> int:
         return len(self.state_names)
+
+    @cached_property
+    def _first_turn_state(self) -> int:
+        return len(POSE_NAMES) + len(self.range_state_names)
 
     def calibration_values(self) -> NDArray[np.float64]:
         """The known calibrations in the order of the calibration states (a start for them)."""
@@ -185,21 +199,22 @@ class UnicycleRanges:
         x_next, (omega, gain, theta_mid, length, s, ds) = self._arc(x, u, h)
         count, n = x_next.shape
         cos, sin = np.cos(theta_mid), np.sin(theta_mid)
-        F = np.broadcast_to(np.eye(n), (count, n, n)).copy()
+        F = np.zeros((count, n, n))
+        F[:, np.arange(n), np.arange(n)] = 1.0
         F[:, 0, 2] = -length * s * sin
         F[:, 1, 2] = length * s * cos
         # In the speed, and in the turn rate the vehicle follows, omega_e: through
         # a = omega_e h / 2, in the sinc and in the arc's mid heading.
-        speed = np.stack([h * s * cos, h * s * sin], axis=-1)
-        turn = np.stack(
-            [length * (ds * cos - s * sin) * h / 2, length * (ds * sin + s * cos) * h / 2,
-             np.full(count, h)], axis=-1,
-        )  # fmt: skip
+        turn = np.empty((count, 3))
+        turn[:, 0] = length * (ds * cos - s * sin) * h / 2
+        turn[:, 1] = length * (ds * sin + s * cos) * h / 2
+        turn[:, 2] = h
         D = np.zeros((count, n, 2))
-        D[:, :2, 0] = speed
+        D[:, 0, 0] = h * s * cos
+        D[:, 1, 0] = h * s * sin
         D[:, :3, 1] = gain[:, None] * turn
         # omega_e = (1 + k) omega + b: d/db is d/d omega_e, d/dk is omega times it.
-        first = len(POSE_NAMES) + len(self.range_state_names)
+        first = self._first_turn_state
         if self.turn_calibration != "none":
             F[:, :3, first] = turn
         if self.turn_calibration == "bias and scale":
@@ -208,7 +223,7 @@ class UnicycleRanges:
 
     def _turn(self, x: NDArray) -> tuple[NDArray, NDArray]:
         """The turn rate's bias ``b`` and gain ``1 + k`` of each state, shapes (N,)."""
-        first = len(POSE_NAMES) + len(self.range_state_names)
+        first = self._first_turn_state
         count = x.shape[0]
         bias = x[:, first] if self.turn_calibration != "none" else np.full(count, self.turn_bias)
         if self.turn_calibration == "bias and scale":
@@ -224,12 +239,12 @@ class UnicycleRanges:
         a = followed * h / 2
         theta_mid = x[:, 2] + a
         length = v * h
-        s = sinc(a)
+        s, ds = sinc_and_derivative(a)
         x_next = x.copy()
         x_next[:, 0] += length * s * np.cos(theta_mid)
         x_next[:, 1] += length * s * np.sin(theta_mid)
         x_next[:, 2] += followed * h
-        return x_next, (omega, gain, theta_mid, length, s, sinc_derivative(a))
+        return x_next, (omega, gain, theta_mid, length, s, ds)
 
     # The ranges ---------------------------------------------------------------------------
 

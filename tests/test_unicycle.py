@@ -55,6 +55,8 @@ def central_difference(function, point, step=STEP):
 
 def test_sinc_derivative_is_the_derivative_on_both_sides_of_its_series():
     a = np.array([-0.5, -1.0001e-2, -0.9999e-2, -1e-4, 0.0, 3e-3, 0.9999e-2, 1.0001e-2, 0.7])
+    # The sinc itself, series inside and closed form outside, against numpy's.
+    assert np.allclose(sinc(a), np.sinc(a / np.pi), rtol=1e-15, atol=0)
     numeric = (sinc(a + 1e-6) - sinc(a - 1e-6)) / 2e-6
     assert np.allclose(sinc_derivative(a), numeric, rtol=0, atol=1e-9)
     # And the series meets the closed form at the switch to round-off.
