@@ -115,6 +115,8 @@ class PlazaRun:
 #: start at the ground truth's first pose with this uncertainty: a forklift leaves a dock
 #: whose place it knows to about a metre, and its heading to a few degrees.
 START_STD = (1.0, 0.1)
+#: Consecutive blocks of :func:`summary`'s batch-means intervals (about 20 s of Plaza2).
+SUMMARY_BLOCKS = 20
 #: Prior standard deviations of the calibration states: a range scale (radio ranging is
 #: off by a few per cent), a range bias, m, a turn-rate bias, rad/s, and a turn-rate scale.
 CALIBRATION_STD = MappingProxyType(
@@ -258,9 +260,9 @@ def summary(run: PlazaRun, result: FilterResult) -> dict[str, float | tuple[floa
         the grid, m; ``"heading_rmse"``, rad; ``"nees"``, the mean position NEES over the
         grid divided by its 2 degrees of freedom, and ``"nis"``, the mean NIS per range
         over the events that used one, each as ``(mean, low, high)`` with the 95 %
-        batch-means interval of :func:`agv.batch_means.mean_interval` (the terms of a run
-        are autocorrelated); ``"rejected"``, the share of the ranges the filter's gate
-        rejected, %.
+        batch-means interval of :func:`agv.batch_means.mean_interval` over
+        :data:`SUMMARY_BLOCKS` blocks (the terms of a run are autocorrelated);
+        ``"rejected"``, the share of the ranges the filter's gate rejected, %.
     """
     error = pose_errors(run, result.t, result.x)
     distance = np.hypot(error[:, 0], error[:, 1])
@@ -272,8 +274,8 @@ def summary(run: PlazaRun, result: FilterResult) -> dict[str, float | tuple[floa
         "rmse": float(np.sqrt(np.mean(distance**2))),
         "heading_rmse": float(np.sqrt(np.mean(error[:, 2] ** 2))),
         "largest": float(distance.max()),
-        "nees": mean_interval(nees / 2),
-        "nis": mean_interval(events.nis[used] / events.dof[used]),
+        "nees": mean_interval(nees / 2, SUMMARY_BLOCKS),
+        "nis": mean_interval(events.nis[used] / events.dof[used], SUMMARY_BLOCKS),
         "rejected": float(100 * np.count_nonzero(events.rejected) / run.range_values.size),
     }
 
