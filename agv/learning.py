@@ -52,9 +52,12 @@ NOISE_NAMES = ("range_std", "speed_density", "turn_density")
 #: scale or bias.
 STEP = 1e-5
 #: The optimiser stops when an iteration improves the log-likelihood by less than this
-#: fraction of it (3e-3 on a run's 3000): far below what the parameters' uncertainty moves
-#: (a likelihood-ratio test at 5 % needs a change of 1.9 for one parameter).
-TOLERANCE = 1e-6
+#: fraction of it (3e-7 on a run's 3000). Not looser: the turn rate's noise density is a
+#: flat direction (the ranges see it only through a slow drift of the heading), along
+#: which the likelihood climbs by many small steps; with 1e-6 (3e-3 per step) Plaza1's
+#: scale fit stopped at least 27 log-units below its maximum, where halving the turn
+#: density still gained 9.
+TOLERANCE = 1e-10
 
 
 @dataclass(frozen=True)
