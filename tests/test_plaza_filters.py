@@ -1,9 +1,11 @@
 """The Plaza runs through the book's own filters: the scenario they read, and what they find."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from agv import filters, plaza
+from agv import filters, learning, plaza, studies
 from agv.filters.gaussian import wrap
 from agv.unicycle import UnicycleRanges
 
@@ -85,3 +87,15 @@ def test_the_batch_solution_from_dead_reckoning_finds_the_path(run, turn_truth):
     np.testing.assert_array_equal(solution.t, run.grid)
     assert plaza.position_rmse(run, run.grid, start) > 2
     assert plaza.position_rmse(run, solution.t, solution.x) < 0.5
+
+
+def test_the_stored_plaza1_fit_is_a_maximum_along_its_flattest_direction():
+    # The turn rate's noise density moves the likelihood least (the ranges see it only
+    # through the heading's slow drift), so an optimiser that stops too early leaves it off
+    # first: a fit stopped at a looser tolerance gained 9 log-units here by halving it.
+    fit = studies.load_script("plaza_fits").stored_fit(studies.load("plaza_fits"), 0)
+    assert (fit.run, fit.range_model) == ("Plaza1", "scale")
+    run = plaza.load("Plaza1")
+    for factor in (0.5, 2.0):
+        noise = dataclasses.replace(fit.noise, turn_density=factor * fit.noise.turn_density)
+        assert learning.log_likelihood(run, fit.system(run.beacons), noise) < fit.log_likelihood
