@@ -187,7 +187,8 @@ def wrong_sign_fraction(
     Parameters
     ----------
     truth, estimate : array_like, shape (N, K)
-        True and estimated value (the AGV's ``y``, m) of each run at each time.
+        True and estimated value (the AGV's ``y``, m) of each run at each time; only the
+        estimate's sign is read, so its sign alone (-1, 0, 1) will do.
     threshold : float
         Runs closer to 0 than this are left out (their sign is noise).
 

@@ -1,8 +1,8 @@
 """Chapter 10's Monte Carlo on truths drawn from the prior: four filters over 500 runs.
 
-The chapter compares these filters' RMSE with the posterior Cramér-Rao bound over the same
-truths. It computes the truths and the bound itself (a few seconds); the filters' runs are
-what this study stores, reduced to what the chapter reads:
+The chapter compares these filters' RMSE with the Van Trees bound of the same truths
+(``studies/van_trees_prior.py``). It computes the truths itself (a few seconds); the
+filters' runs are what this study stores, reduced to what the chapter reads:
 
 ``squared_error_sum`` (blocks, filters, K + 1, 6)
     Each block's sum over its runs of the squared errors (estimate minus truth, angles
@@ -11,9 +11,11 @@ what this study stores, reduced to what the chapter reads:
     Each run's error at the last grid time.
 ``last_off_time`` (blocks, BLOCK, filters)
     Each run's last grid time with an error above 0.1 m on x or y, s (NaN: never).
-``y_estimate`` (blocks, BLOCK, 2, K + 1)
-    Each run's estimate of y by the EKF and the GS9-EKF, m, in float32: the chapter reads
-    their sign and draws them, and rounding to float32 never changes a sign.
+``y_sign`` (blocks, BLOCK, 2, K + 1)
+    The sign (-1, 0 or 1, int8) of each run's estimate of y by the EKF and the GS9-EKF at
+    every grid time: the chapter counts the runs with the wrong sign.
+``y_drawn`` (blocks, BLOCK, 2, len(DRAWN))
+    Their estimates of y at the times ``DRAWN``, m, which the chapter draws run by run.
 
 A stored row is a block of ``BLOCK`` Monte Carlo runs: block ``b`` holds runs
 ``BLOCK b`` to ``BLOCK b + BLOCK - 1``, and run ``i`` is
@@ -25,7 +27,11 @@ without the other 450, share other steps of the integrator (tolerances 1e-9). Me
 that moves the squared-error sums by at most 3e-11 of their value and the final errors by
 at most 1e-13 m (3e-9 of those above 1e-6 m); ``rtol`` 1e-6 with ``atol`` 1e-9 leaves room
 for another machine's rounding, carried through 900 filter steps, while a change of a
-setting or of the filters' code moves them by far more.
+setting or of the filters' code moves them by far more. The signs are compared exactly:
+measured, every estimate of y in block 0 recomputed alone agrees with the whole batch's to
+6e-8 of its own size (the float32 rounding of the copy it was compared with), the
+estimates nearest 0 (about 1e-12 m, in the first grid steps) included, so that a sign
+would take a change of the order of the estimate itself to flip.
 """
 
 import numpy as np
@@ -46,6 +52,7 @@ CONFIGURATIONS = {
     ),
 }
 ESTIMATES = ("EKF", "GS9-EKF")  # whose estimates of y are stored
+DRAWN = (1.0, 4.0, 10.0)  # s: when the chapter draws every run's estimate of y
 OFF = 0.1  # m: a run is off while its error on x or y is above this
 
 META = {
@@ -65,6 +72,7 @@ META = {
         for name, c in CONFIGURATIONS.items()
     },
     "estimates": list(ESTIMATES),
+    "drawn": list(DRAWN),
     "off": OFF,
 }
 
@@ -83,12 +91,14 @@ def compute(run_indices):
     errors = errors.reshape(len(run_indices), BLOCK, *errors.shape[1:])  # (b, B, f, K+1, 6)
     off = np.max(np.abs(errors[..., :2]), axis=-1) > OFF
     last = off.shape[-1] - 1 - np.argmax(off[..., ::-1], axis=-1)
-    estimates = [batch.x[:, :, 1] + outcomes[name].errors[:, :, 1] for name in ESTIMATES]
+    estimates = np.stack(
+        [batch.x[:, :, 1] + outcomes[name].errors[:, :, 1] for name in ESTIMATES], axis=1
+    ).reshape(len(run_indices), BLOCK, len(ESTIMATES), -1)  # (b, B, 2, K+1)
+    drawn = [int(np.argmin(np.abs(scenario.grid - when))) for when in DRAWN]
     return {
         "squared_error_sum": np.sum(errors**2, axis=1),
         "final_error": errors[..., -1, :],
         "last_off_time": np.where(off.any(axis=-1), scenario.grid[last], np.nan),
-        "y_estimate": np.stack(estimates, axis=1)
-        .astype(np.float32)
-        .reshape(len(run_indices), BLOCK, len(ESTIMATES), -1),
+        "y_sign": np.sign(estimates).astype(np.int8),
+        "y_drawn": estimates[..., drawn],
     }

@@ -306,7 +306,7 @@ def wrong_sign_figure(
     truth : array_like, shape (N, K)
         The true ``y`` of each run, m.
     estimates : mapping of label to array_like of shape (N, K)
-        Each estimator's ``y``, m.
+        Each estimator's ``y``, m, or its sign alone (-1, 0, 1).
     threshold : float
         See :func:`agv.metrics.wrong_sign_fraction`.
     until : float, optional
