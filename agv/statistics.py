@@ -21,6 +21,9 @@ runs, never single times, and keeps whatever correlation a run has over time.
   runs' differences with a t interval, a bootstrap interval and both p-values, and their
   median with its distribution-free interval, the sign test and the Wilcoxon signed-rank
   test. Paired, because the runs' spread is shared and cancels in a difference.
+* :func:`p_below` asks whether one estimate lies below another when each has its own
+  standard error (a mean squared error over runs and a bound estimated from other
+  truths): Welch's t of their difference, one-sided.
 
 Every random draw comes from ``numpy.random.default_rng(seed)``: the same seed gives the
 same interval.
@@ -53,6 +56,7 @@ __all__ = [
     "PairedComparison",
     "bootstrap_mean",
     "mean_interval",
+    "p_below",
     "paired_comparison",
     "window_means",
 ]
@@ -233,6 +237,74 @@ def mean_interval(values: ArrayLike, *, probability: float = PROBABILITY) -> Int
     return Interval(
         value=mean, low=mean - half, high=mean + half, probability=probability, runs=runs
     )
+
+
+def _finite(value: ArrayLike, name: str, smallest: float = -np.inf) -> NDArray[np.float64]:
+    """``value`` as a float array of finite entries, none below ``smallest``."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise TypeError(f"{name} must be an array of real numbers") from error
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite (no NaN or infinity)")
+    if np.any(array < smallest):
+        raise ValueError(f"{name} must be at least {smallest:g}")
+    return array
+
+
+def p_below(
+    value: ArrayLike,
+    error: ArrayLike,
+    degrees: ArrayLike,
+    reference: ArrayLike,
+    reference_error: ArrayLike,
+    reference_degrees: ArrayLike,
+) -> NDArray[np.float64]:
+    """The one-sided p-value that ``value`` lies below ``reference`` by more than chance.
+
+    Two independent estimates, each with its standard error and the degrees of freedom of
+    that error (``N - 1`` for a mean over ``N`` runs, ``G - 1`` for an error from the spread
+    of ``G`` groups): Welch's test of the null hypothesis that the first's expectation is at
+    least the second's. The statistic is ``t = (value - reference) / s`` with the two
+    errors combined, ``s = sqrt(error^2 + reference_error^2)``, and its degrees of freedom
+    are Welch and Satterthwaite's,
+    ``s^4 / (error^4 / degrees + reference_error^4 / reference_degrees)``; the p-value is
+    Student's distribution function at ``t``. A small p-value says that ``value`` is
+    below ``reference`` by more than both errors allow. Where both errors are 0 it is 0 if
+    ``value < reference`` and 1 otherwise. The arguments broadcast against each other.
+
+    Parameters
+    ----------
+    value, reference : array_like
+        The two estimates.
+    error, reference_error : array_like
+        Their standard errors, at least 0.
+    degrees, reference_degrees : array_like
+        The degrees of freedom of each error, at least 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        The p-values, in [0, 1].
+
+    Raises
+    ------
+    TypeError, ValueError
+        If an argument is not finite numbers, an error is negative or a number of degrees
+        of freedom below 1; the message names it.
+    """
+    difference = _finite(value, "value") - _finite(reference, "reference")
+    variance = _finite(error, "error", 0.0) ** 2
+    reference_variance = _finite(reference_error, "reference_error", 0.0) ** 2
+    degrees = _finite(degrees, "degrees", 1.0)
+    reference_degrees = _finite(reference_degrees, "reference_degrees", 1.0)
+    total = variance + reference_variance
+    spread = variance**2 / degrees + reference_variance**2 / reference_degrees
+    known = total > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(known, difference / np.sqrt(total), 0.0)
+        welch = np.where(known, total**2 / spread, 1.0)
+    return np.where(known, stats.t.cdf(t, welch), (difference >= 0).astype(float))
 
 
 def window_means(

@@ -198,6 +198,22 @@ def test_paired_tests_hold_their_level_and_find_a_real_difference():
     assert np.mean(found) > 0.95
 
 
+def test_p_below_is_welchs_test_and_with_one_error_students():
+    """Against scipy: two samples' means with their standard errors give Welch's one-sided
+    p-value; a reference known exactly gives the one-sample t test's."""
+    rng = np.random.default_rng(14)
+    a, b = rng.normal(0.0, 1.0, 40), rng.normal(0.4, 3.0, 12)
+    se_a, se_b = a.std(ddof=1) / np.sqrt(a.size), b.std(ddof=1) / np.sqrt(b.size)
+    p = statistics.p_below(a.mean(), se_a, a.size - 1, b.mean(), se_b, b.size - 1)
+    welch = stats.ttest_ind(a, b, equal_var=False, alternative="less").pvalue
+    assert p == pytest.approx(welch, rel=1e-10)
+    alone = statistics.p_below(a.mean(), se_a, a.size - 1, 0.3, 0.0, 1)
+    assert alone == pytest.approx(stats.ttest_1samp(a, 0.3, alternative="less").pvalue, rel=1e-10)
+    # Broadcast over entries; without any error, only the sign of the difference counts.
+    both = statistics.p_below([1.0, 2.0, 2.0], 0.0, 5, [2.0, 2.0, 1.0], 0.0, 5)
+    np.testing.assert_array_equal(both, [0.0, 1.0, 1.0])
+
+
 @pytest.mark.parametrize(
     ("call", "error", "match"),
     [
@@ -215,6 +231,10 @@ def test_paired_tests_hold_their_level_and_find_a_real_difference():
             ValueError,
             "one value",
         ),
+        (lambda: statistics.p_below(1.0, -0.1, 5, 1.0, 0.1, 5), ValueError, "error must"),
+        (lambda: statistics.p_below(1.0, 0.1, 0, 1.0, 0.1, 5), ValueError, "degrees must"),
+        (lambda: statistics.p_below(np.nan, 0.1, 5, 1.0, 0.1, 5), ValueError, "value must"),
+        (lambda: statistics.p_below(1.0, 0.1, 5, "a", 0.1, 5), TypeError, "reference must"),
     ],
 )
 def test_bad_input_is_named(call, error, match):

@@ -17,9 +17,8 @@ from scalar_reference import (
     ramp_scenario,
     ramp_truths,
 )
-from scipy.stats import chi2
 
-from agv import filters, metrics
+from agv import filters, metrics, statistics
 from agv.bound import linearised_at_truth
 from agv.measurements import Measurements
 from agv.scenario import case_study
@@ -134,22 +133,25 @@ FALSE_ALARM = 1e-3
 
 def test_on_the_agv_the_bound_lies_below_every_filters_mean_squared_error():
     """Van Trees' inequality on truths drawn from the prior: no estimator's MSE is below
-    the bound. If a filter's errors at a time are zero-mean Gaussian with variance
-    sigma^2 >= B, the MSE of N runs is sigma^2 chi2(N) / N, below B chi2.ppf(a, N) / N with
-    probability a at most; one comparison per grid time, state and filter, at a =
-    FALSE_ALARM / comparisons (Bonferroni). The bound itself is estimated from other
-    truths: it is compared less its estimated upward bias and four standard errors."""
+    the bound. Both sides are estimates, from independent truths: the MSE of RUNS runs,
+    with the standard error of a mean over them (RUNS - 1 degrees of freedom), and the
+    bound less its estimated upward bias, with the standard error of its groups (groups -
+    1). Welch's test of the two combined (statistics.p_below), one-sided, at each grid
+    time, state and filter, each at FALSE_ALARM / comparisons (Bonferroni)."""
     scenario = replace(case_study(), duration=DURATION)
     truths = simulate_many(scenario, RUNS, 3, start="prior", progress=False)
     others = simulate_many(scenario, BOUND_RUNS, 4, start="prior", progress=False)
     bound = van_trees_bound(others, groups=10, error_every=1)
-    variance = np.diagonal(bound.cov - bound.bias - 4 * bound.standard_error, axis1=1, axis2=2)
+    variance = np.diagonal(bound.cov - bound.bias, axis1=1, axis2=2)
+    variance_error = np.diagonal(bound.standard_error, axis1=1, axis2=2)
+    groups = bound.group_cov.shape[0]
     comparisons = 2 * variance.size
-    floor = variance * chi2.ppf(FALSE_ALARM / comparisons, RUNS) / RUNS
     for estimator in (filters.ekf, filters.ukf):
         result = estimator(truths.measurements, scenario, truths.x0_estimate, store="grid",
                            **filters.PLAIN)  # fmt: skip
-        mse = np.mean(metrics.errors(result.x, truths.x) ** 2, axis=0)
-        assert np.all(mse >= floor), (estimator.__name__, np.min(mse / floor))
+        squared = metrics.errors(result.x, truths.x) ** 2
+        mse, mse_error = squared.mean(axis=0), squared.std(axis=0, ddof=1) / np.sqrt(RUNS)
+        p = statistics.p_below(mse, mse_error, RUNS - 1, variance, variance_error, groups - 1)
+        assert np.all(p >= FALSE_ALARM / comparisons), (estimator.__name__, p.min())
     # The bound is not the prior: the samples bring information on every state.
     assert np.all(bound.std[-1] < np.sqrt(np.diag(scenario.P0)))
