@@ -382,7 +382,43 @@ class MonteCarlo:
     def normalised_errors(self, name: str) -> NDArray[np.float64]:
         """Each state's mean of ``e_i^2 / P_ii`` over the runs, shape (K + 1, 6): 1 for a
         consistent estimator, above 1 where it is over-confident about that state."""
-        return np.mean(self.errors[name] ** 2 / self.variances[name], axis=0)
+        return np.mean(self.run_normalised_errors(name), axis=0)
+
+    def run_normalised_errors(self, name: str) -> NDArray[np.float64]:
+        """Each run's ``e_i^2 / P_ii`` at each time, shape (N, K + 1, 6)."""
+        return self.errors[name] ** 2 / self.variances[name]
+
+    def run_nees(
+        self, name: str, after: float = 0.0, before: float | None = None
+    ) -> NDArray[np.float64]:
+        """Each run's NEES per degree of freedom, ``NEES / n``, averaged over the grid
+        times from ``after`` on (and before ``before``), shape (N,): 1 in expectation for a
+        consistent estimator."""
+        when = self.times_between(after, before)
+        return self.nees[name][:, when].mean(axis=1) / self.truth.shape[-1]
+
+    def run_nis(
+        self, name: str, after: float = 0.0, before: float | None = None
+    ) -> NDArray[np.float64]:
+        """Each run's NIS per sample over the updates from ``after`` on (and before
+        ``before``), shape (N,): the sum of its NIS over the sum of their degrees of
+        freedom, 1 in expectation for a consistent filter."""
+        if self.nis[name] is None:
+            raise ValueError(f"{name!r} is a smoother: it has no innovations")
+        time = self.event_time[name]
+        when = (time >= after) & (time < (np.inf if before is None else before))
+        used = self.dof[name][:, when].sum(axis=1)
+        if not np.all(used > 0):
+            raise ValueError(f"some run has no samples between {after} s and {before} s")
+        return self.nis[name][:, when].sum(axis=1) / used
+
+    def times_between(self, after: float, before: float | None = None) -> NDArray[np.bool_]:
+        """The grid times from ``after`` on and before ``before`` (if given), as a mask; a
+        ``ValueError`` if there is none."""
+        when = (self.t >= after) & (self.t < (np.inf if before is None else before))
+        if not when.any():
+            raise ValueError(f"no grid time from {after} s on and before {before} s")
+        return when
 
 
 def monte_carlo(

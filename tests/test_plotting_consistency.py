@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from agv import plotting
+from agv import plotting, statistics
 from agv.montecarlo import MonteCarlo
 from agv.scenario import case_study
 
@@ -168,10 +168,89 @@ def test_consistency_table_has_one_row_per_configuration(result):
     entries = {"report's": (result, "report"), "RTS": (result, "rts")}
     header, rule, report, rts = plotting.consistency_table(entries, after=0.2).splitlines()
     cells = [cell.strip() for cell in report.strip("|").split("|")]
-    assert cells == ["report's", str(RUNS), "600", "0", "0", "0", "5.0"]  # never in band
+    # errors of ten standard deviations: NEES/n 100, NIS per sample 10, in every run alike
+    assert cells == ["report's", str(RUNS), "100 (100–100)", "10.0 (10.0–10.0)", "5.0"]
     assert rts.strip("| ").split(" | ")[-2] == "-"  # a smoother has no NIS
     assert len(rule.split("|")) == len(header.split("|"))
-    assert header.split(" | ")[-3] == "after 0.2 s [%]"
+    assert "after 0.2 s" in header.split(" | ")[2]
+
+
+def _spread_result(result):
+    """``result`` with the 'ekf' errors scaled run by run (factors 0.5 to 1.5), so that the
+    runs' normalised errors differ and their mean has an interval of some width."""
+    factors = np.linspace(0.5, 1.5, RUNS)[:, None, None]
+    errors = {**result.errors, "ekf": factors * result.errors["ekf"]}
+    nees = {**result.nees, "ekf": factors[:, :, 0] ** 2 * result.nees["ekf"]}
+    return replace(result, errors=errors, nees=nees)
+
+
+def test_run_means_are_one_for_errors_of_one_standard_deviation(result):
+    np.testing.assert_allclose(result.run_nees("ekf"), 1.0)
+    np.testing.assert_allclose(result.run_nees("report", after=0.2), 100.0)
+    np.testing.assert_allclose(result.run_nis("ekf", after=0.25), 1.0)  # 2 / 2 samples
+    np.testing.assert_allclose(result.run_nis("report", before=0.25), 10.0)
+    np.testing.assert_allclose(result.run_nees("ekf", after=0.1, before=0.3), 1.0)
+    with pytest.raises(ValueError, match="no samples"):
+        result.run_nis("ekf", after=0.55)
+    growing = replace(
+        result, nees={**result.nees, "ekf": np.broadcast_to(6.0 * result.t, (RUNS, STEPS))}
+    )
+    np.testing.assert_allclose(
+        growing.run_nees("ekf", after=0.175, before=0.375), 0.275
+    )  # 0.2 to 0.35 s
+    nis = {**result.nis, "ekf": np.broadcast_to(np.arange(1.0, 6.0), (RUNS, UPDATES))}
+    growing = replace(result, nis=nis)  # 1, 2, ..., 5 over 2 samples each, at 0.1 s, 0.2 s, ...
+    np.testing.assert_allclose(growing.run_nis("ekf", after=0.15, before=0.45), 9 / 6)
+    np.testing.assert_allclose(result.run_normalised_errors("report"), 100.0)
+    with pytest.raises(ValueError, match="smoother"):
+        result.run_nis("rts")
+
+
+def test_normalised_errors_table_gives_each_state_with_its_interval(result):
+    spread = _spread_result(result)
+    entries = {"EKF": (spread, "ekf"), "report's": (result, "report")}
+    table = plotting.normalised_errors_table(entries, after=0.2)
+    header, _, ekf, report = table.splitlines()
+    assert header.split(" | ")[1] == "$x$" and len(header.split(" | ")) == 7
+    assert report.strip("| ").split(" | ")[1:] == ["100 (100–100)"] * 6
+    squares = np.linspace(0.5, 1.5, RUNS) ** 2  # each run's e^2/P, the same on every state
+    interval = statistics.bootstrap_mean(squares)
+    low, high = float(interval.low), float(interval.high)
+    assert low < squares.mean() < high
+    expected = plotting.interval_text(interval)
+    assert ekf.strip("| ").split(" | ")[1:] == [expected] * 6
+    with pytest.raises(ValueError, match="no grid time"):
+        plotting.normalised_errors_table(entries, after=1.0)
+
+
+def test_interval_text_writes_three_significant_digits():
+    interval = statistics.Interval(
+        value=np.array([1.0432, 2044.0]), low=np.array([0.98123, 1900.2]),
+        high=np.array([1.1, 2210.0]), probability=0.95, runs=10,
+    )  # fmt: skip
+    assert plotting.interval_text(interval, 0) == "1.04 (0.981–1.10)"
+    assert plotting.interval_text(interval, 1) == "2,040 (1,900–2,210)"
+
+
+def test_window_consistency_figure_draws_each_window_with_its_interval(result):
+    spread = _spread_result(result)
+    entries = {"EKF": (spread, "ekf"), "report's": (result, "report")}
+    figure = plotting.window_consistency_figure(entries, width=0.2, target=(0.8, 1.25))
+    assert len(figure.axes) == 6
+    squares = np.linspace(0.5, 1.5, RUNS) ** 2
+    interval = statistics.bootstrap_mean(squares)
+    for ax in figure.axes:
+        ekf, report = (c for c in ax.containers)
+        np.testing.assert_allclose(ekf.lines[0].get_ydata(), squares.mean())
+        np.testing.assert_allclose(report.lines[0].get_ydata(), 100.0)
+        assert ekf.lines[0].get_xdata().size == 2  # two whole windows of 0.2 s in 0.5 s
+        segments = ekf.lines[2][0].get_segments()
+        np.testing.assert_allclose(segments[0][:, 1], [interval.low, interval.high])
+        assert ax.get_yscale() == "log" and "$e^2/P$" in ax.get_ylabel()
+    assert figure.axes[-1].get_xlabel().startswith("time [s]")
+    texts = [text.get_text() for text in figure.legends[0].get_texts()]
+    assert {"EKF", "report's", "consistent: 1", "accepted, 0.8 to 1.25"} <= set(texts)
+    plt.close(figure)
 
 
 def test_table_numbers_have_two_significant_digits_and_thousands_separators():

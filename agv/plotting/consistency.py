@@ -12,8 +12,12 @@ that one figure can set configurations of several results side by side. In the o
   entry, which shows which states a filter is over-confident about, and when;
 * :func:`components_figure`: measures of a Gaussian-sum filter against its number of
   components, and :func:`mixture_weights_figure`: how many of them count, against time;
-* :func:`late_rmse_table`, :func:`consistency_table`: one row of numbers per entry, as
-  Markdown (the errors after the transient; the consistency and the cost).
+* :func:`window_consistency_figure`: the same state by state over windows of time, each
+  mean with its confidence interval over the runs;
+* :func:`late_rmse_table`, :func:`consistency_table`, :func:`normalised_errors_table`:
+  one row of numbers per entry, as Markdown (the errors after the transient; the NEES per
+  degree of freedom, the NIS per sample and the cost; each state's normalised error), the
+  consistency with confidence intervals over the runs.
 
 An entry's colour is ``COLORS[name]`` if the book has one for its name (``ekf``, ``ukf``,
 ...), else the next colour of matplotlib's cycle that no other entry of the figure has.
@@ -33,17 +37,21 @@ from agv.metrics import chi2_band, rmse
 from agv.montecarlo import MonteCarlo
 from agv.plotting.comparison import label_rmse_panels, markdown_table
 from agv.plotting.style import COLORS, STATE_LABELS, legend_above, new_figure
+from agv.statistics import Interval, bootstrap_mean, window_means
 
 __all__ = [
     "components_figure",
     "consistency_figure",
     "consistency_table",
+    "interval_text",
     "late_rmse_table",
     "mixture_weights_figure",
     "monte_carlo_rmse_figure",
     "normalised_errors_figure",
+    "normalised_errors_table",
     "plot_average_nees",
     "plot_average_nis",
+    "window_consistency_figure",
 ]
 
 #: What to draw: label -> (a Monte Carlo result, the name of one of its configurations).
@@ -370,11 +378,17 @@ def late_rmse_table(entries: Entries, *, late: float = 10.0) -> str:
     return markdown_table(header, rows, fmt=_significant, missing="-")
 
 
-def consistency_table(entries: Entries, *, after: float = 5.0) -> str:
-    """One Markdown row per entry: its runs, its mean NEES over the run, the fractions of
-    grid steps with the averaged NEES in its band (over the run and from ``after`` on), the
-    fraction of updates with the averaged NIS in its band (the fractions in per cent), and
-    its CPU time per run; each number with two significant digits.
+def consistency_table(
+    entries: Entries, *, after: float = 5.0, seed: int | np.random.SeedSequence = 0
+) -> str:
+    """One Markdown row per entry: its runs, its NEES per degree of freedom and its NIS per
+    sample from ``after`` on, each the mean over the runs of one value per run with its
+    95 % studentized bootstrap interval over the runs (:func:`agv.statistics.bootstrap_mean`),
+    and its CPU time per run.
+
+    A consistent estimator has both near 1. The intervals come from the runs' own spread,
+    not from a chi-square distribution, so they hold for errors that are not Gaussian (a
+    Gaussian sum's, a filter that loses some runs).
 
     Parameters
     ----------
@@ -382,21 +396,130 @@ def consistency_table(entries: Entries, *, after: float = 5.0) -> str:
         The configurations, in the table's order, with their labels.
     after : float
         Time, s.
+    seed : int or numpy.random.SeedSequence
+        Seed of the bootstrap.
     """
     _check(entries)
-    header = ["configuration", "runs", "mean NEES", "NEES in band [%]"]
-    header += [f"after {after:g} s [%]", "NIS in band [%]", "CPU [ms/run]"]
-    rows = {
-        (label, f"{result.runs:,d}"): [
-            np.mean(result.average_nees(name)),
-            100 * result.nees_inside(name),
-            100 * result.nees_inside(name, after=after),
-            100 * result.nis_inside(name) if result.nis[name] is not None else np.nan,
-            1e3 * result.seconds[name],
-        ]
-        for label, (result, name) in entries.items()
-    }
+    header = ["configuration", "runs", f"NEES/$n$ after {after:g} s (95 % interval)"]
+    header += [f"NIS per sample after {after:g} s (95 % interval)", "CPU [ms/run]"]
+    rows = {}
+    for label, (result, name) in entries.items():
+        nees = bootstrap_mean(result.run_nees(name, after), seed=seed)
+        nis = "-"
+        if result.nis[name] is not None:
+            nis = interval_text(bootstrap_mean(result.run_nis(name, after), seed=seed))
+        cells = (label, f"{result.runs:,d}", interval_text(nees), nis)
+        rows[cells] = [1e3 * result.seconds[name]]
     return markdown_table(header, rows, fmt=_significant, missing="-")
+
+
+def normalised_errors_table(
+    entries: Entries, *, after: float = 5.0, seed: int | np.random.SeedSequence = 0
+) -> str:
+    """One Markdown row per entry: each state's mean ``e_i^2 / P_ii`` from ``after`` on,
+    with its 95 % studentized bootstrap interval over the runs (one value per run: its
+    average over those times).
+
+    1 for a consistent estimator; above, it is over-confident about the state, below,
+    cautious. One NEES can hide a state above 1 behind another below it; this table
+    cannot.
+
+    Parameters
+    ----------
+    entries : mapping of label to (MonteCarlo, name)
+        The configurations, in the table's order, with their labels.
+    after : float
+        Time, s.
+    seed : int or numpy.random.SeedSequence
+        Seed of the bootstrap.
+    """
+    _check(entries)
+    header = ["configuration", *(label.split(" [")[0] for label in STATE_LABELS)]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for label, (result, name) in entries.items():
+        late = result.run_normalised_errors(name)[:, result.times_between(after)]
+        ratios = bootstrap_mean(late.mean(axis=1), seed=seed)
+        cells = [interval_text(ratios, index) for index in range(len(STATE_LABELS))]
+        lines.append("| " + " | ".join([label, *cells]) + " |")
+    return "\n".join(lines)
+
+
+def interval_text(interval: Interval, index: int | tuple[int, ...] = ()) -> str:
+    """A mean with its interval as the tables write it, three significant digits each:
+    ``1.04 (0.981–1.10)``.
+
+    Parameters
+    ----------
+    interval : agv.statistics.Interval
+    index : int or tuple of int
+        The entry, for an interval of several.
+    """
+    value, low, high = (float(np.asarray(a)[index]) for a in (interval.value, interval.low,
+                                                            interval.high))  # fmt: skip
+    return f"{_significant(value, 3)} ({_significant(low, 3)}–{_significant(high, 3)})"
+
+
+def window_consistency_figure(
+    entries: Entries,
+    *,
+    start: float = 0.0,
+    width: float = 1.0,
+    stop: float | None = None,
+    target: tuple[float, float] | None = None,
+    seed: int | np.random.SeedSequence = 0,
+    height: float = 7.0,
+) -> Figure:
+    """Each state's mean ``e_i^2 / P_ii`` over windows of time, with its 95 % interval over
+    the runs: one panel per state, one series of points per entry.
+
+    Each run's ratio is averaged over each window (:func:`agv.statistics.window_means`),
+    and the mean over the runs is drawn with its studentized bootstrap interval
+    (:func:`agv.statistics.bootstrap_mean`, runs resampled whole, so the interval keeps the
+    correlation of a run's windows and states). 1 is a consistent estimator; above it the
+    estimator is over-confident about that state, below it cautious.
+
+    Parameters
+    ----------
+    entries : mapping of label to (MonteCarlo, name)
+        The configurations to draw, with their legend labels.
+    start, width : float
+        The first window's start and every window's length, s.
+    stop : float, optional
+        The last window's end at the latest, s (the last time by default).
+    target : (float, float), optional
+        A range to shade, the ratios a criterion accepts.
+    seed : int or numpy.random.SeedSequence
+        Seed of the bootstrap.
+    height : float
+        Figure height, inches.
+    """
+    _check(entries)
+    colors = _colors(entries)
+    figure, axes = new_figure(3, 2, height=height, sharex=True, sharey=True)
+    shift = 0.5 * width / (len(entries) + 1)
+    for number, (label, (result, name)) in enumerate(entries.items()):
+        edges, means = window_means(
+            result.run_normalised_errors(name), result.t, start=start, width=width, stop=stop
+        )
+        ratios = bootstrap_mean(means, seed=seed)
+        centres = 0.5 * (edges[:-1] + edges[1:]) + shift * (number - (len(entries) - 1) / 2)
+        for index, ax in enumerate(axes.ravel()):
+            value = ratios.value[:, index]
+            spread = [value - ratios.low[:, index], ratios.high[:, index] - value]
+            ax.errorbar(centres, value, yerr=spread, fmt="o", ms=2.5, lw=0.9,
+                        color=colors[label], label=label)  # fmt: skip
+    for index, ax in enumerate(axes.ravel()):
+        if target is not None:
+            ax.axhspan(*target, color=_BAND, alpha=0.35, lw=0,
+                       label=f"accepted, {target[0]:g} to {target[1]:g}")  # fmt: skip
+        ax.axhline(1.0, color="0.3", lw=0.8, ls=":", label="consistent: 1")
+        ax.set_yscale("log")
+        symbol = STATE_LABELS[index].split(" [")[0]
+        ax.set_ylabel(f"mean $e^2/P$ of {symbol} [-]")
+    for ax in axes[-1]:
+        ax.set_xlabel(f"time [s], {width:g} s windows")
+    legend_above(figure, axes.ravel())
+    return figure
 
 
 def _significant(value: float, digits: int = 2) -> str:
