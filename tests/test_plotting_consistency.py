@@ -223,6 +223,33 @@ def test_normalised_errors_table_gives_each_state_with_its_interval(result):
         plotting.normalised_errors_table(entries, after=1.0)
 
 
+def test_criteria_table_meets_a_consistent_filter_and_misses_an_over_confident_one(result):
+    spread = _spread_result(result)  # 'ekf': e^2/P from 0.25 to 2.25 over the runs, mean 1.09
+    entries = {"EKF": (result, "ekf"), "spread": (spread, "ekf"), "report's": (result, "report")}
+    table = plotting.criteria_table(
+        entries, nees=(0.9, 1.1), states=(0.8, 1.25), nis=(0.9, 1.1), after=0.2,
+        windows_from=0.0, width=0.2,
+    )  # fmt: skip
+    rows = [line.strip("| ").split(" | ") for line in table.splitlines()[2:]]
+    assert [row[-1] for row in rows[:3]] == ["met"] * 3  # errors of exactly one sigma
+    assert rows[3][-1] == rows[4][-1] == "missed"  # the spread's intervals reach past 1.1
+    assert rows[3][3] == plotting.interval_text(
+        statistics.bootstrap_mean(spread.run_nees("ekf", 0.2))
+    )
+    assert rows[4][3].startswith("12 of 12 outside; farthest from 1: $x$, 0 to 0.2 s, 1.09")
+    assert rows[5][-1] == "met"  # its NIS is untouched
+    assert [row[-1] for row in rows[6:]] == ["missed"] * 3
+    assert rows[6][1] == "NEES/$n$ after 0.2 s" and rows[6][2] == "0.9 to 1.1"
+
+
+def test_farthest_is_the_largest_ratio_either_way():
+    interval = statistics.Interval(
+        value=np.array([[1.1, 0.5], [3.0, 0.2]]), low=np.zeros((2, 2)), high=np.ones((2, 2)),
+        probability=0.95, runs=3,
+    )  # fmt: skip
+    assert plotting.farthest(interval) == (1, 1)  # 1 / 0.2 = 5 is farther than 3
+
+
 def test_interval_text_writes_three_significant_digits():
     interval = statistics.Interval(
         value=np.array([1.0432, 2044.0]), low=np.array([0.98123, 1900.2]),

@@ -14,6 +14,8 @@ that one figure can set configurations of several results side by side. In the o
   components, and :func:`mixture_weights_figure`: how many of them count, against time;
 * :func:`window_consistency_figure`: the same state by state over windows of time, each
   mean with its confidence interval over the runs;
+* :func:`criteria_table`: criteria of consistency measured with those intervals, met or
+  missed;
 * :func:`late_rmse_table`, :func:`consistency_table`, :func:`normalised_errors_table`:
   one row of numbers per entry, as Markdown (the errors after the transient; the NEES per
   degree of freedom, the NIS per sample and the cost; each state's normalised error), the
@@ -43,6 +45,8 @@ __all__ = [
     "components_figure",
     "consistency_figure",
     "consistency_table",
+    "criteria_table",
+    "farthest",
     "interval_text",
     "late_rmse_table",
     "mixture_weights_figure",
@@ -51,6 +55,7 @@ __all__ = [
     "normalised_errors_table",
     "plot_average_nees",
     "plot_average_nis",
+    "state_windows",
     "window_consistency_figure",
 ]
 
@@ -444,6 +449,88 @@ def normalised_errors_table(
     return "\n".join(lines)
 
 
+def state_windows(
+    result: MonteCarlo,
+    name: str,
+    *,
+    start: float,
+    width: float = 1.0,
+    stop: float | None = None,
+    seed: int | np.random.SeedSequence = 0,
+) -> tuple[np.ndarray, Interval]:
+    """Each state's mean ``e_i^2 / P_ii`` over windows of time, with its 95 % studentized
+    bootstrap interval over the runs (one draw of runs serves every window and state).
+
+    Returns
+    -------
+    edges : numpy.ndarray, shape (W + 1,)
+        The windows' ends, s (:func:`agv.statistics.window_means`).
+    ratios : agv.statistics.Interval
+        Shape (W, 6).
+    """
+    edges, means = window_means(
+        result.run_normalised_errors(name), result.t, start=start, width=width, stop=stop
+    )
+    return edges, bootstrap_mean(means, seed=seed)
+
+
+def farthest(interval: Interval) -> tuple[int, ...]:
+    """The index of the mean farthest from 1 as a ratio (``|log value|`` largest)."""
+    value = np.asarray(interval.value)
+    return tuple(int(i) for i in np.unravel_index(np.argmax(np.abs(np.log(value))), value.shape))
+
+
+def criteria_table(
+    entries: Entries,
+    *,
+    nees: tuple[float, float],
+    states: tuple[float, float],
+    nis: tuple[float, float],
+    after: float = 5.0,
+    windows_from: float = 3.0,
+    width: float = 1.0,
+    seed: int | np.random.SeedSequence = 0,
+) -> str:
+    """Three criteria of consistency per entry, measured, as Markdown rows: NEES/n from
+    ``after`` on, each state's ``e_i^2 / P_ii`` in every window of ``width`` from
+    ``windows_from`` on, and the NIS per sample from ``after`` on, each met if its whole
+    95 % interval over the runs lies in the accepted range.
+
+    Parameters
+    ----------
+    entries : mapping of label to (MonteCarlo, name)
+        Filters (they need innovations), with their labels.
+    nees, states, nis : (float, float)
+        The accepted ranges.
+    after, windows_from, width : float
+        Times and the windows' length, s.
+    seed : int or numpy.random.SeedSequence
+        Seed of the bootstrap.
+    """
+    _check(entries)
+    symbols = [label.split(" [")[0] for label in STATE_LABELS]
+    lines = ["| filter | criterion | accepted | measured | |", "|---|---|---|---|---|"]
+    for label, (result, name) in entries.items():
+        nees_n = bootstrap_mean(result.run_nees(name, after), seed=seed)
+        nis_n = bootstrap_mean(result.run_nis(name, after), seed=seed)
+        edges, ratios = state_windows(result, name, start=windows_from, width=width, seed=seed)
+        outside = ~ratios.within(*states)
+        window, state = farthest(ratios)
+        worst = (f"{outside.sum()} of {outside.size} outside; farthest from 1: "
+                 f"{symbols[state]}, {edges[window]:g} to {edges[window + 1]:g} s, "
+                 f"{interval_text(ratios, (window, state))}")  # fmt: skip
+        rows = (
+            (f"NEES/$n$ after {after:g} s", nees, interval_text(nees_n), nees_n.within(*nees)),
+            (f"each state's $e^2/P$, every {width:g} s window from {windows_from:g} s on", states,
+             worst, not outside.any()),
+            (f"NIS per sample after {after:g} s", nis, interval_text(nis_n), nis_n.within(*nis)),
+        )  # fmt: skip
+        for what, (low, high), measured, met in rows:
+            verdict = "met" if bool(met) else "missed"
+            lines.append(f"| {label} | {what} | {low:g} to {high:g} | {measured} | {verdict} |")
+    return "\n".join(lines)
+
+
 def interval_text(interval: Interval, index: int | tuple[int, ...] = ()) -> str:
     """A mean with its interval as the tables write it, three significant digits each:
     ``1.04 (0.981–1.10)``.
@@ -498,10 +585,7 @@ def window_consistency_figure(
     figure, axes = new_figure(3, 2, height=height, sharex=True, sharey=True)
     shift = 0.5 * width / (len(entries) + 1)
     for number, (label, (result, name)) in enumerate(entries.items()):
-        edges, means = window_means(
-            result.run_normalised_errors(name), result.t, start=start, width=width, stop=stop
-        )
-        ratios = bootstrap_mean(means, seed=seed)
+        edges, ratios = state_windows(result, name, start=start, width=width, stop=stop, seed=seed)
         centres = 0.5 * (edges[:-1] + edges[1:]) + shift * (number - (len(entries) - 1) / 2)
         for index, ax in enumerate(axes.ravel()):
             value = ratios.value[:, index]
