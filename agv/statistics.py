@@ -15,6 +15,9 @@ runs, never single times, and keeps whatever correlation a run has over time.
   of the runs: it asks only that the mean over the runs be nearly normal, not that each
   run's value be chi-square, as the band of :func:`agv.evaluation.chi2_band` does (a
   Gaussian sum's errors are not Gaussian, nor are those of a filter that is wrong).
+* :func:`median_interval` is the median over runs with its distribution-free interval
+  between two order statistics, for values whose mean a few runs decide (a filter that
+  loses some runs).
 * :func:`window_means` averages each run's values over windows of time, the unit in which
   a filter's consistency is judged state by state.
 * :func:`paired_comparison` compares two estimators over the same runs: the mean of the
@@ -53,6 +56,7 @@ __all__ = [
     "PairedComparison",
     "bootstrap_mean",
     "mean_interval",
+    "median_interval",
     "paired_comparison",
     "window_means",
 ]
@@ -232,6 +236,39 @@ def mean_interval(values: ArrayLike, *, probability: float = PROBABILITY) -> Int
     half = half / np.sqrt(runs)
     return Interval(
         value=mean, low=mean - half, high=mean + half, probability=probability, runs=runs
+    )
+
+
+def median_interval(values: ArrayLike, *, probability: float = PROBABILITY) -> Interval:
+    """The median over runs, with its distribution-free interval.
+
+    The interval is ``[x_(k), x_(N+1-k)]``, two order statistics of the runs' values whose
+    ranks ``Bin(N, 1/2)`` puts ``(1 - probability) / 2`` below and above; its coverage is
+    at least ``probability`` whatever the values' distribution (infinite ends if ``N`` is
+    too small for any).
+
+    Parameters
+    ----------
+    values : array_like, shape (N,)
+        One value per run.
+    probability : float
+        Coverage, in (0, 1).
+
+    Returns
+    -------
+    Interval
+    """
+    array = _runs_first(values)
+    if array.ndim != 1:
+        raise ValueError(f"values must be one value per run, got shape {array.shape}")
+    probability = _probability(probability)
+    low, high = _median_interval(array, probability)
+    return Interval(
+        value=np.asarray(np.median(array)),
+        low=np.asarray(low),
+        high=np.asarray(high),
+        probability=probability,
+        runs=array.size,
     )
 
 

@@ -134,6 +134,18 @@ def test_the_same_seed_gives_the_same_interval():
     assert statistics.paired_comparison(a, b, seed=8) == statistics.paired_comparison(a, b, seed=8)
 
 
+def test_the_median_interval_covers_the_median_as_often_as_it_says():
+    # 4000 samples of 25 exponential values (skewed), median log 2: coverage at least 95 %,
+    # and not far above it (the binomial ranks give 95.7 % for N = 25).
+    draws = np.random.default_rng(3).exponential(size=(4000, 25))
+    covered = [statistics.median_interval(draw).covers(np.log(2)) for draw in draws]
+    assert 0.945 <= np.mean(covered) <= 0.975
+    interval = statistics.median_interval([3.0, 1.0, 2.0, 5.0, 4.0, 100.0, 0.0, 7.0, 6.0])
+    assert float(interval.value) == 4.0 and interval.runs == 9
+    assert (float(interval.low), float(interval.high)) == (1.0, 7.0)  # ranks 2 and 8 of 9
+    assert np.isinf(statistics.median_interval([1.0, 2.0]).high)  # two runs cannot give 95 %
+
+
 def test_window_means_average_each_window_and_keep_the_last_time():
     t = np.arange(0.0, 3.01, 0.5)  # 0, 0.5, ..., 3.0
     values = np.arange(2 * t.size, dtype=float).reshape(2, t.size)
