@@ -19,6 +19,12 @@ windows of the grid: the first 10 s, after 10 s, and the whole run.
 axis is (EKF, UKF); RMSE in m, rad, rad/s as the state. The two seeds are the two
 chapters' own, so that the runs compared here are the runs those chapters show.
 
+``fixed_nees``, ``prior_nees`` (runs, 2)
+    Each run's NEES per degree of freedom, NEES / 6, averaged over the grid times from
+    ``CONSISTENT_AFTER`` (5 s) on: 1 in expectation for a consistent filter.
+``fixed_ratios``, ``prior_ratios`` (runs, 2, 6)
+    Each run's ``e_i^2 / P_ii`` per state, averaged over the same times.
+
 The test recomputes runs 0, 250 and 499 alone. A run's truth is integrated with the other
 runs of its chunk and shares their steps (``agv.simulation``), at the level of the
 integrator's tolerances (1e-9); measured on the neighbouring study ``bound_prior``, that
@@ -41,11 +47,13 @@ CONFIGURATIONS = {
 }
 SEEDS = {"fixed": 2026, "prior": 12}  # chapter 9's and chapter 10's
 EARLY = 10.0  # s: the end of the first window
+CONSISTENT_AFTER = 5.0  # s: the consistency is measured from here on, as in chapter 9
 
 META = {
     "description": "Chapter 9: the plain EKF and UKF run by run on 500 runs of each "
     "ensemble (truths fixed at the initial state, truths from the prior), each state's "
-    "RMSE over the first 10 s, after 10 s and over the run",
+    "RMSE over the first 10 s, after 10 s and over the run, and from 5 s on the NEES per "
+    "degree of freedom and each state's e^2/P",
     "runs": 500,
     "seed": SEEDS["fixed"],
     "seeds": SEEDS,
@@ -54,6 +62,7 @@ META = {
     "atol": 1e-9,
     "scenario": "case study",
     "early": EARLY,
+    "consistent_after": CONSISTENT_AFTER,
     "configurations": {
         name: {"filter": c.filter, "settings": dict(c.settings), "smooth": c.smooth}
         for name, c in CONFIGURATIONS.items()
@@ -62,9 +71,11 @@ META = {
 
 
 def compute(run_indices):
-    """Runs ``run_indices`` of both ensembles: simulate, filter, and keep the RMSEs."""
+    """Runs ``run_indices`` of both ensembles: simulate, filter, and keep the RMSEs and
+    the normalised errors."""
     scenario = agv.case_study()
     early = scenario.grid <= EARLY
+    consistent = scenario.grid >= CONSISTENT_AFTER
     windows = {"early": early, "late": ~early, "whole": np.ones_like(early)}
     arrays = {}
     for start, seed in SEEDS.items():
@@ -77,4 +88,9 @@ def compute(run_indices):
         errors = np.stack([outcomes[name].errors for name in CONFIGURATIONS], axis=1)
         for window, when in windows.items():
             arrays[f"{start}_{window}"] = metrics.rmse(errors[:, :, when], axis=-2)
+        nees = np.stack([outcomes[name].nees for name in CONFIGURATIONS], axis=1)
+        arrays[f"{start}_nees"] = nees[:, :, consistent].mean(axis=-1) / errors.shape[-1]
+        variances = np.stack([outcomes[name].variances for name in CONFIGURATIONS], axis=1)
+        ratios = errors[:, :, consistent] ** 2 / variances[:, :, consistent]
+        arrays[f"{start}_ratios"] = ratios.mean(axis=-2)
     return arrays
