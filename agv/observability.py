@@ -224,3 +224,131 @@ def local_observability(
     weakest = weakest * np.sign(weakest[np.arange(weakest.shape[0]), largest])[:, None]
     rank = np.sum(values > tolerance * values[:, :1], axis=1)
     return LocalObservability(values, rank, weakest)
+
+
+#: The sensor left out, and the motion of the plane the other three do not see.
+UNSEEN_MOTIONS = {
+    "x": "rotation about the reflector",
+    "d_a": "translation along y",
+}
+
+
+def _check_left_out(left_out: str) -> None:
+    if left_out not in UNSEEN_MOTIONS:
+        raise ValueError(f"left_out must be one of {tuple(UNSEEN_MOTIONS)}, got {left_out!r}")
+
+
+def unseen_motion(states: ArrayLike, left_out: str, amount: float) -> NDArray[np.float64]:
+    """The states moved by the symmetry that the sensors other than ``left_out`` do not see.
+
+    Nothing in the equations of motion depends on where the vehicle is or where it heads:
+    a rotation of the plane (positions turned, heading ``theta`` plus the angle) or a
+    translation maps every trajectory onto a trajectory under the same torques. The
+    gyroscope and the steering encoder read the vehicle's own rates and angle and see
+    neither; the lidar's abscissa ``x`` does not change under a translation along ``y``,
+    its range ``sqrt(x^2 + y^2 + rho_0^2)`` under a rotation about the reflector at the
+    origin. Without ``x`` the rotation by ``amount`` rad about the origin is unseen, without
+    the range (``"d_a"``) the translation by ``amount`` m along ``y``.
+
+    Parameters
+    ----------
+    states : array_like, shape (..., 6)
+    left_out : {"x", "d_a"}
+    amount : float
+        The angle (rad) or the distance (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 6)
+    """
+    _check_left_out(left_out)
+    moved = np.array(states, dtype=float)
+    if left_out == "d_a":
+        moved[..., 1] += amount
+        return moved
+    c, s = np.cos(amount), np.sin(amount)
+    x, y = moved[..., 0].copy(), moved[..., 1].copy()
+    moved[..., 0], moved[..., 1] = c * x - s * y, s * x + c * y
+    moved[..., 2] += amount
+    return moved
+
+
+def unseen_direction(states: ArrayLike, left_out: str) -> NDArray[np.float64]:
+    """The unit direction of :func:`unseen_motion` at ``states``, shape (..., 6).
+
+    Its derivative in ``amount`` at 0: ``(-y, x, 1, 0, 0, 0)`` for the rotation,
+    ``(0, 1, 0, 0, 0, 0)`` for the translation, divided by its length. The observability
+    matrix of the other sensors maps it to zero at every state and every order.
+    """
+    _check_left_out(left_out)
+    states = np.asarray(states, dtype=float)
+    direction = np.zeros(states.shape)
+    if left_out == "d_a":
+        direction[..., 1] = 1.0
+        return direction
+    direction[..., 0], direction[..., 1], direction[..., 2] = -states[..., 1], states[..., 0], 1.0
+    return direction / np.linalg.norm(direction, axis=-1, keepdims=True)
+
+
+@dataclass(frozen=True)
+class SymmetryCheck:
+    """A trajectory and the one from its moved start, stepped side by side.
+
+    Attributes
+    ----------
+    state_gap : float
+        The largest difference between the moved trajectory and the trajectory of the
+        moved start (0 up to round-off if the motion commutes with the flow).
+    output_gap : float
+        The largest change of the outputs of the sensors other than ``left_out``.
+    left_out_change : float
+        The largest change of the left-out sensor's output (far from 0: it sees the motion).
+    """
+
+    state_gap: float
+    output_gap: float
+    left_out_change: float
+
+
+def check_symmetry(
+    x0: ArrayLike,
+    torques: ArrayLike,
+    dt: float,
+    left_out: str,
+    amount: float,
+    params: VehicleParams | None = None,
+) -> SymmetryCheck:
+    """Step ``x0`` and its :func:`unseen_motion` under the same torques and compare.
+
+    Parameters
+    ----------
+    x0 : array_like, shape (6,)
+    torques : array_like, shape (N, 2)
+        The applied torques of each step, held over it (e.g. a run's ``u_applied``).
+    dt : float
+        Step length, s; each step is one classical Runge-Kutta step.
+    left_out, amount
+        As for :func:`unseen_motion`.
+    params : VehicleParams, optional
+
+    Returns
+    -------
+    SymmetryCheck
+    """
+    from agv import model
+
+    _check_left_out(left_out)
+    state = np.stack([np.asarray(x0, dtype=float), unseen_motion(x0, left_out, amount)])
+    trajectory = [state]
+    for torque in np.asarray(torques, dtype=float):
+        state = model.discrete_step(state, torque, np.zeros(2), dt, params, "rk4")
+        trajectory.append(state)
+    original, moved = np.swapaxes(np.array(trajectory), 0, 1)
+    kept = tuple(name for name in SENSOR_NAMES if name != left_out)
+    return SymmetryCheck(
+        state_gap=float(np.abs(unseen_motion(original, left_out, amount) - moved).max()),
+        output_gap=float(np.abs(model.measure(moved, kept) - model.measure(original, kept)).max()),
+        left_out_change=float(
+            np.abs(model.measure(moved, (left_out,)) - model.measure(original, (left_out,))).max()
+        ),
+    )

@@ -84,3 +84,42 @@ def test_a_selection_of_sensors_is_its_rows_of_the_matrix_for_all():
         observability.numeric_matrix(MOVING, TORQUE, 1, kept)[0], full[rows]
     )
     assert observability.lie_derivatives(1, kept)[0] == sym.measurement_model()["d_a"]
+
+
+@pytest.mark.parametrize("left_out", ["x", "d_a"])
+def test_the_null_direction_without_x_or_the_range_is_the_unseen_motion(left_out):
+    """Rank 5 at random states and torques, the null vector along the symmetry's generator."""
+    rng = np.random.default_rng(3)
+    states = rng.normal(size=(20, 6)) * [2.0, 2.0, 1.0, 0.4, 0.5, 3.0]
+    torques = rng.normal(size=(20, 2)) * [10.0, 0.1]
+    kept = tuple(name for name in ALL if name != left_out)
+    matrices = observability.numeric_matrix(states, torques, 2, kept)
+    _, values, vectors = np.linalg.svd(matrices)
+    assert np.all(values[:, 4] > 1e-6 * values[:, 0])  # rank 5, not less
+    assert np.all(values[:, 5] < 1e-12 * values[:, 0])
+    direction = observability.unseen_direction(states, left_out)
+    alignment = np.abs(np.sum(vectors[:, -1] * direction, axis=1))
+    np.testing.assert_allclose(alignment, 1.0, atol=1e-12)
+    if left_out == "x":  # the rotation's generator, (-y, x, 1) before normalising
+        np.testing.assert_allclose(direction[:, :3] / direction[:, 2:3],
+                                   np.c_[-states[:, 1], states[:, 0], np.ones(20)])  # fmt: skip
+
+
+@pytest.mark.parametrize(("left_out", "amount"), [("x", 0.3), ("d_a", 0.2)])
+def test_the_other_sensors_outputs_are_unchanged_under_the_unseen_motion(left_out, amount):
+    steps = 200
+    torques = np.tile(TORQUE, (steps, 1))
+    torques[50:80, 1] = 2.0  # steer, so the vehicle turns
+    check = observability.check_symmetry(MOVING[0], torques, 0.05, left_out, amount)
+    assert check.state_gap < 1e-11  # the moved trajectory is the trajectory of the moved start
+    assert check.output_gap < 1e-11
+    assert check.left_out_change > 0.01  # the sensor left out sees the motion
+
+
+def test_a_translation_along_x_is_no_unseen_motion_for_either_lidar_output():
+    """Both lidar outputs see it, so leaving one out does not hide it."""
+    moved = MOVING + np.array([0.5, 0, 0, 0, 0, 0])
+    for name in ("x", "d_a"):
+        assert abs(model.measure(moved, (name,)) - model.measure(MOVING, (name,))).max() > 0.1
+    with pytest.raises(ValueError, match="left_out"):
+        observability.unseen_motion(MOVING, "psi", 0.1)
