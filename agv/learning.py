@@ -48,9 +48,6 @@ RANGE_MODELS = MappingProxyType(
 START = {"range_std": 1.0, "speed_density": 1e-2, "turn_density": 1e-4, "scale": 1.0}
 #: The noise levels a fit frees (as their logarithms), in the order of :class:`agv.plaza.Noise`.
 NOISE_NAMES = ("range_std", "speed_density", "turn_density")
-#: Step of the optimiser's finite differences, in the log of a noise level and in a
-#: scale or bias.
-STEP = 1e-5
 #: The optimiser stops when an iteration improves the log-likelihood by less than this
 #: fraction of it (3e-7 on a run's 3000). Not looser: the turn rate's noise density is a
 #: flat direction (the ranges see it only through a slow drift of the heading), along
@@ -188,7 +185,16 @@ def fit(
         negative,
         np.array(initial),
         method="L-BFGS-B",
-        options={"eps": STEP, "ftol": TOLERANCE, "maxiter": int(max_iterations)},
+        # Central differences (with scipy's relative step), not forward ones: a forward
+        # difference of step h errs by about h f''/2 in a component, and along the range
+        # scale the log-likelihood's curvature is about 1e7, an error of about 50 per unit
+        # scale at h = 1e-5. At a nested model's start (the smaller model's optimum, where
+        # the true gradient is small and points along the ridge of scale and bias) that
+        # error chose the first step, the line search found no ascent along it, and
+        # Plaza1's scale-and-bias fit ended where it started, 0.6 log-units below a point
+        # of its ridge found by hand (a bias of 4 cm with the scale refitted).
+        jac="3-point",
+        options={"ftol": TOLERANCE, "maxiter": int(max_iterations)},
     )
     noise, scale, offsets = _unpack(outcome.x, run, range_model)
     return Fit(
