@@ -23,6 +23,10 @@ parts:
       - file: notebooks/09-monte-carlo
       - file: notebooks/10-bound-and-observability
       - file: notebooks/11-bad-data
+  - caption: Beyond the simulator
+    numbered: true
+    chapters:
+      - file: notebooks/12-real-vehicle
   - caption: Appendices
     chapters:
       - file: book/checks

@@ -18,7 +18,8 @@ from agv import filters, plaza, studies
 from agv.unicycle import UnicycleRanges
 
 #: The first try's noise levels, guessed: a range good to half a metre, odometry speed
-#: and turn rate good to a few centimetres per second and a degree per second.
+#: and turn rate, averaged over a second, good to a few centimetres per second and about
+#: half a degree per second.
 GUESS = {"range_std": 0.5, "speed_density": 1e-3, "turn_density": 1e-4}
 #: Per case: its label, the Plaza run, the noise and range calibration (a run of
 #: plaza_fits; "guess": the guessed noise and the raw ranges; "hand": the guessed noise

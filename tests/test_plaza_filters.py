@@ -99,3 +99,21 @@ def test_the_stored_plaza1_fit_is_a_maximum_along_its_flattest_direction():
     for factor in (0.5, 2.0):
         noise = dataclasses.replace(fit.noise, turn_density=factor * fit.noise.turn_density)
         assert learning.log_likelihood(run, fit.system(run.beacons), noise) < fit.log_likelihood
+
+
+def test_the_stored_scale_and_bias_fit_is_above_a_point_of_its_ridge():
+    # A scale and a bias trade along a ridge; at the scale fit's optimum, where the nested
+    # fit starts, a forward-difference gradient pointed off the ridge and the fit ended
+    # where it started. A bias of 4 cm with the scale refitted by hand (1.06916) lies
+    # higher than that start, so the stored fit must lie at least as high.
+    study = studies.load("plaza_fits")
+    stored_fit = studies.load_script("plaza_fits").stored_fit
+    nested, larger = stored_fit(study, 0), stored_fit(study, 1)
+    assert (nested.range_model, larger.range_model) == ("scale", "scale and bias")
+    run = plaza.load("Plaza1")
+    hand = UnicycleRanges(
+        run.beacons, 1.06916, dict.fromkeys(run.beacons, 0.04), turn_calibration="bias and scale"
+    )
+    at_hand = learning.log_likelihood(run, hand, nested.noise)
+    assert at_hand > nested.log_likelihood
+    assert larger.log_likelihood >= at_hand
