@@ -96,7 +96,7 @@ def range_residual_figure(
     if scale is not None:
         line = np.array([0.0, largest])
         ax.plot(line, (scale - 1.0) * line, color=COLORS["truth"], lw=1.4,
-                label=rf"$(s - 1)\,d$, $s$ = {scale:.3f}")  # fmt: skip
+                label=rf"$(s_\rho - 1)\,d$, $s_\rho$ = {scale:.3f}")  # fmt: skip
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.set_xlabel("distance to the beacon $d$ [m]")
     ax.set_ylabel("range $-$ distance [m]")
@@ -135,14 +135,15 @@ def likelihood_surface_figure(
     figure.colorbar(filled, ax=ax, label="log-likelihood $-$ its maximum")
     i, j = np.unravel_index(np.argmax(surface), surface.shape)
     ax.plot(biases[j], scales[i], "*", color="white", mec="black", ms=12,
-            label=f"maximum: $s$ = {scales[i]:.3f}, $c$ = {biases[j]:.2f} m")  # fmt: skip
+            label=rf"maximum: $s_\rho$ = {scales[i]:.3f}, "
+            rf"$c_\rho$ = {biases[j]:.2f} m")  # fmt: skip
     unit = int(np.argmin(np.abs(scales - 1.0)))
     best = int(np.argmax(surface[unit]))
     ax.plot(biases[best], scales[unit], "o", color="white", mec="black", ms=7,
-            label=f"bias alone: $c$ = {biases[best]:.2f} m, "
+            label=rf"bias alone: $c_\rho$ = {biases[best]:.2f} m, "
             f"{-relative[unit, best]:.0f} lower")  # fmt: skip
-    ax.set_xlabel("range bias $c$ [m]")
-    ax.set_ylabel("range scale $s$ [-]")
+    ax.set_xlabel(r"range bias $c_\rho$ [m]")
+    ax.set_ylabel(r"range scale $s_\rho$ [-]")
     ax.legend(loc="upper right", fontsize=8)
     return figure
 
