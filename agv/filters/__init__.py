@@ -9,13 +9,14 @@ the two filters, each a loop over the events of two named steps, ``predict`` and
 checked data), :mod:`~agv.filters.timeline` (when they predict and update),
 :mod:`~agv.filters.augmented` (the state with the input noise), :mod:`~agv.filters.gaussian`
 (the Kalman update), :mod:`~agv.filters.gate` (which samples an update uses),
-:mod:`~agv.filters.mixture` (Gaussian sums), :mod:`~agv.filters.record` (what a run keeps)
+:mod:`~agv.filters.mixture` (Gaussian sums), :mod:`~agv.filters.reduction` (keeping them
+small), :mod:`~agv.filters.record` (what a run keeps)
 and :mod:`~agv.filters.system` (what they need of a model and of a scenario).
 """
 
 from agv.filters.extended import ekf
 from agv.filters.options import EkfOptions, FilterOptions, UkfOptions
-from agv.filters.presets import COMPONENTS, GATE, PLAIN, REPORT
+from agv.filters.presets import CLUTTER, COMPONENTS, GATE, PLAIN, REPORT, ROBUST
 from agv.filters.result import Events, FilterResult, SmootherResult
 from agv.filters.smoother import rts, urts
 from agv.filters.system import SLIPS, AgvSystem, FilterScenario, LinearSystem, System
@@ -23,10 +24,12 @@ from agv.filters.timeline import TIMINGS, build_timeline
 from agv.filters.unscented import ukf
 
 __all__ = [
+    "CLUTTER",
     "COMPONENTS",
     "GATE",
     "PLAIN",
     "REPORT",
+    "ROBUST",
     "SLIPS",
     "TIMINGS",
     "AgvSystem",

@@ -19,7 +19,7 @@ H_i (x^- - x_i))``, which is the Gauss-Newton method for the maximum a posterior
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Collection
+from collections.abc import Collection, Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -54,6 +54,11 @@ def ekf(
     store: Store = "all",
     iterations: int = 1,
     system: System | None = None,
+    lateral_components: int = 1,
+    reopen: int | None = None,
+    clutter: Mapping[str, float] | None = None,
+    merge: float | None = None,
+    prune: float | None = None,
 ) -> FilterResult:
     """Extended Kalman filter of one run or of a batch of runs.
 
@@ -89,7 +94,8 @@ def ekf(
         (:mod:`agv.filters.mixture`); 1 is a single Gaussian. The default,
         :data:`~agv.filters.presets.COMPONENTS`, is the Monte Carlo chapter's recommended
         configuration; ``**agv.filters.PLAIN`` gives the plain, ungated filter and
-        ``**agv.filters.REPORT`` the report's configuration.
+        ``**agv.filters.REPORT`` the report's configuration, ``**agv.filters.ROBUST`` the
+        configuration that cannot lock itself out (:data:`~agv.filters.presets.ROBUST`).
     store : {"all", "smoother", "grid"}
         Keep every event's moments (``"smoother"``: the same, what a smoother needs); or
         only the moments at the grid times and the innovations (a Monte Carlo evaluation,
@@ -100,6 +106,22 @@ def ekf(
         A model of one's own (for example :class:`agv.filters.system.LinearSystem`)
         instead of the AGV; ``method``, ``variant`` and ``slips`` must then keep their
         defaults.
+    lateral_components : int
+        Components along ``y`` of each heading component
+        (:func:`agv.filters.mixture.split_prior`); 1: the split is along the heading alone.
+    reopen : int or None
+        After this many consecutive samples of a sensor outside the gate, use the next ones
+        until one falls inside (:class:`agv.filters.gate.ReopeningGate`); None: never.
+    clutter : mapping of str to float, optional
+        Each sensor's clutter density (per unit of its reading): a Gaussian sum's
+        components are then gated each on its own, and a rejected sample weighs a
+        component by this density (:func:`agv.filters.mixture.clutter_log_likelihood`).
+        None: the mixture is gated as a whole.
+    merge, prune : float or None
+        After every grid step, merge a Gaussian sum's components closer than ``merge``
+        (symmetric Kullback-Leibler divergence) and drop those lighter than ``prune``
+        (:mod:`agv.filters.reduction`). A sum so reduced keeps no components' run
+        (``result.components`` is None), so it cannot be smoothed.
 
     Returns
     -------
@@ -110,7 +132,11 @@ def ekf(
     TypeError, ValueError
         For arguments of the wrong type, shape or value; the message names the argument.
     """
-    options = EkfOptions(method, timing, variant, slips, gate, components, store, iterations)
+    options = EkfOptions(
+        method=method, timing=timing, variant=variant, slips=slips, gate=gate,
+        components=components, store=store, lateral_components=lateral_components,
+        reopen=reopen, clutter=clutter, merge=merge, prune=prune, iterations=iterations,
+    )  # fmt: skip
     problem = prepare(measurements, scenario, x0, P0=P0, system=system, options=options)
     return run(problem, options)
 
@@ -120,20 +146,20 @@ def run(problem: Problem, options: EkfOptions) -> FilterResult:
     with its samples. ``problem`` may be reused for other options of the same data."""
     system, events = problem.system, problem.timeline.events
     mean, cov = problem.prior()
-    recorder = record.start(problem, options.store, mean, cov)
+    recorder = record.start(problem, options, mean, cov)
     for j, event in enumerate(events):
         if j:
             prediction = predict(system, mean, cov, event, problem.Q)
             mean, cov = prediction.mean, prediction.cov
             recorder.predicted(j, prediction)
         if event.records.size:
-            samples = problem.values[:, event.records]
+            samples = recorder.values[:, event.records]
             correction = update(
                 system, mean, cov, event, samples, recorder.gate, options.iterations
             )
             mean, cov = correction.mean, correction.cov
             recorder.updated(j, event, correction)
-        recorder.filtered(j, mean, cov)
+        mean, cov = recorder.filtered(j, mean, cov)
     return recorder.result("ekf" if options.iterations == 1 else "iekf", options)
 
 

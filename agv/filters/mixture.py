@@ -40,14 +40,20 @@ SPLIT_STATE = 2
 COMPONENT_RATIO = 0.25
 #: The components' means span this many (reduced) standard deviations on each side.
 SPAN = 3.0
+#: The state of the second, lateral split (:func:`split_prior`'s ``lateral``): ``y``.
+LATERAL_STATE = 1
+#: The lateral components' standard deviation on ``y``, as a fraction of the prior's.
+LATERAL_RATIO = 0.5
+#: The lateral components' means span this many standard deviations on each side.
+LATERAL_SPAN = 1.5
 
 
 def split(
-    components: int, ratio: float = COMPONENT_RATIO
+    components: int, ratio: float = COMPONENT_RATIO, span: float = SPAN
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     """A standard normal as a sum of ``components`` narrower Gaussians.
 
-    The means are equally spaced over ``+/- SPAN`` standard deviations of the means'
+    The means are equally spaced over ``+/- span`` standard deviations of the means'
     spread, the weights are the Gaussian density there (normalised), and the spread is
     scaled so that the mixture has exactly mean 0 and variance 1.
 
@@ -57,6 +63,8 @@ def split(
         ``K``, at least 1 (1 returns the Gaussian itself).
     ratio : float
         Each component's standard deviation, in (0, 1).
+    span : float
+        Where the outermost means lie, in standard deviations of the means' spread (> 0).
 
     Returns
     -------
@@ -68,9 +76,11 @@ def split(
     count(components, "components")
     if not 0 < ratio < 1:
         raise ValueError(f"ratio must be in (0, 1), got {ratio}")
+    if not span > 0:
+        raise ValueError(f"span must be positive, got {span}")
     if components == 1:
         return np.zeros(1), np.ones(1), 1.0
-    grid = np.linspace(-SPAN, SPAN, components)
+    grid = np.linspace(-span, span, components)
     weights = np.exp(-0.5 * grid**2)
     weights /= weights.sum()
     spread = np.sqrt((1 - ratio**2) / np.sum(weights * grid**2))
@@ -108,10 +118,22 @@ class Mixture:
 
 
 def split_prior(
-    x0: NDArray[np.float64], P0: NDArray[np.float64], components: int, batch: bool
+    x0: NDArray[np.float64],
+    P0: NDArray[np.float64],
+    components: int,
+    batch: bool,
+    lateral: int = 1,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], Mixture]:
-    """The prior ``N(x0_r, P0)`` of every run as ``components`` Gaussians split along the
-    heading (see the module's docstring), stacked as runs.
+    """The prior ``N(x0_r, P0)`` of every run as Gaussians split along the heading (see the
+    module's docstring) and, with ``lateral > 1``, each of them along ``y`` as well, stacked
+    as runs.
+
+    The second split is the first one's construction applied to a heading component's
+    covariance, along ``y`` (:data:`LATERAL_STATE`, ratio :data:`LATERAL_RATIO`, means over
+    ``+/-`` :data:`LATERAL_SPAN`): away from the symmetry point the lidar's range sees ``y``
+    through ``y^2`` and cannot tell its sign until the vehicle has moved sideways, the same
+    ambiguity the heading split answers for ``theta``. Each split keeps the mean and the
+    covariance exactly, so their product does too.
 
     Parameters
     ----------
@@ -120,30 +142,50 @@ def split_prior(
     P0 : numpy.ndarray, shape (n, n)
         Checked initial covariance.
     components : int
-        ``K``, at least 2.
+        Components along the heading, at least 1.
     batch : bool
         Whether the runs are a batch.
+    lateral : int
+        Components along ``y`` of each, at least 1; ``K = components * lateral``.
 
     Returns
     -------
     x0 : numpy.ndarray, shape (R K, n)
-        The components' means, run-major.
+        The components' means, run-major (the lateral index the faster).
     P0 : numpy.ndarray, shape (n, n)
         Every component's covariance.
     mixture : Mixture
     """
-    means, weights, std = split(components)
-    sigma = np.sqrt(P0[SPLIT_STATE, SPLIT_STATE])
-    # The prior's heading variance, minus what the components' means now carry.
-    direction = P0[:, SPLIT_STATE] / P0[SPLIT_STATE, SPLIT_STATE]
-    component_P0 = P0 - (1 - std**2) * P0[SPLIT_STATE, SPLIT_STATE] * np.outer(direction, direction)
-    component_x0 = x0[:, None, :] + (sigma * means)[None, :, None] * direction
+    heading, heading_weights, heading_P0 = _split_along(P0, SPLIT_STATE, split(components))
+    sideways, sideways_weights, component_P0 = _split_along(
+        heading_P0, LATERAL_STATE, split(lateral, LATERAL_RATIO, LATERAL_SPAN)
+    )
+    offsets = (heading[:, None, :] + sideways[None, :, :]).reshape(-1, P0.shape[0])
+    weights = np.outer(heading_weights, sideways_weights).ravel()
     runs = x0.shape[0]
+    component_x0 = x0[:, None, :] + offsets[None]
     return (
-        component_x0.reshape(runs * components, -1),
+        component_x0.reshape(runs * weights.size, -1),
         symmetrize(component_P0),
         Mixture(runs, weights, batch),
     )
+
+
+def _split_along(
+    P0: NDArray[np.float64], state: int, standard: tuple[NDArray, NDArray, float]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``N(0, P0)`` split along ``state`` by the standard normal's ``split`` ``standard``:
+    the components' mean offsets (K, n), their weights (K,) and their covariance (n, n).
+
+    The offsets move along ``P0[:, state] / P0[state, state]``, the direction in which the
+    other states follow ``state``; the covariance loses what the offsets' spread now
+    carries."""
+    means, weights, std = standard
+    variance = P0[state, state]
+    direction = P0[:, state] / variance
+    offsets = (np.sqrt(variance) * means)[:, None] * direction
+    cov = P0 - (1 - std**2) * variance * np.outer(direction, direction)
+    return offsets, weights, cov
 
 
 class MixtureWeights:
@@ -151,12 +193,19 @@ class MixtureWeights:
 
     A component is a hypothesis about the start, so its weight after the samples
     ``z_1:j`` is ``w_c p(z_1:j | c)``: ``log w_c`` plus the log-densities of its
-    innovations (the updates' ``log_likelihood``), normalised.
+    innovations (the updates' ``log_likelihood``), normalised. A reduction of the mixtures
+    (:mod:`agv.filters.reduction`) replaces ``log`` with that of the components it keeps;
+    the current number of components per mixture is ``log.shape[1]``.
     """
 
     def __init__(self, mixture: Mixture) -> None:
         self.mixture = mixture
         self.log = np.tile(np.log(mixture.weights), (mixture.runs, 1))
+
+    def split(self, array: NDArray) -> NDArray:
+        """An array of the stacked components, (runs x K, ...), as (runs, K, ...), for the
+        current ``K``."""
+        return array.reshape(*self.log.shape, *array.shape[1:])
 
     def normalised(self) -> NDArray[np.float64]:
         """The weights, shape (runs, K), each mixture's summing to 1."""
@@ -168,7 +217,36 @@ class MixtureWeights:
 
     def absorb(self, log_likelihood: NDArray[np.float64]) -> None:
         """Multiply in the components' densities of an update's samples, shape (runs x K,)."""
-        self.log = self.log + self.mixture.split(log_likelihood)
+        self.log = self.log + self.split(log_likelihood)
+
+
+def clutter_log_likelihood(
+    rejected: NDArray[np.bool_], sensors: tuple[str, ...], log_density: dict[str, float]
+) -> NDArray[np.float64]:
+    """What the rejected samples of an update tell about a component: the log-density of
+    the clutter that a rejected sample is taken to be, summed over the rejected samples.
+
+    A component that rejects a sample explains it as an outlier, whose density (the outlier
+    rate spread over the sensor's range) is far below that of a sample a component
+    predicts; without this term a component would lose nothing by rejecting what it cannot
+    explain, and a wrong component could outweigh the right one by refusing the data that
+    contradict it.
+
+    Parameters
+    ----------
+    rejected : numpy.ndarray of bool, shape (R, k)
+        The update's rejected samples (:class:`agv.filters.gate.Gate`).
+    sensors : tuple of str
+        The event's sensors, one per column.
+    log_density : dict of str to float
+        Each sensor's log clutter density.
+
+    Returns
+    -------
+    numpy.ndarray, shape (R,)
+    """
+    densities = np.array([log_density[name] for name in sensors])
+    return rejected @ densities
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,7 +255,6 @@ class MixtureGate:
     mixture uses the samples present and inside the gate of the mixture's predictive
     distribution, moment-matched with the current ``weights``."""
 
-    mixture: Mixture
     threshold: float
     weights: MixtureWeights
 
@@ -188,12 +265,13 @@ class MixtureGate:
         present = ~np.isnan(values)
         if np.isinf(self.threshold):
             return present, np.zeros_like(present)
+        split = self.weights.split
         w = self.weights.normalised()[:, :, None]
-        nu = self.mixture.split(np.where(present, innovation, 0.0))
-        variance = self.mixture.split(np.diagonal(innovation_cov, axis1=-2, axis2=-1))
+        nu = split(np.where(present, innovation, 0.0))
+        variance = split(np.diagonal(innovation_cov, axis1=-2, axis2=-1))
         mean = np.sum(w * nu, axis=1)
         spread = np.sum(w * (variance + (nu - mean[:, None]) ** 2), axis=1)
-        outside = np.repeat(mean**2 > self.threshold * spread, self.mixture.size, axis=0)
+        outside = np.repeat(mean**2 > self.threshold * spread, w.shape[1], axis=0)
         rejected = present & outside
         return present & ~rejected, rejected
 

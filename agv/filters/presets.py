@@ -9,11 +9,14 @@ are one argument away, as keyword sets:
 
     agv.filters.ekf(measurements, scenario, x0, **agv.filters.PLAIN)   # one Gaussian, no gate
     agv.filters.ekf(measurements, scenario, x0, **agv.filters.REPORT)  # the report's
+    agv.filters.ekf(measurements, scenario, x0, **agv.filters.ROBUST)  # cannot lock out
 """
 
 from __future__ import annotations
 
 from types import MappingProxyType
+
+import numpy as np
 
 #: Gaussian-sum components of the prior, by default (see :mod:`agv.filters.mixture`).
 COMPONENTS = 9
@@ -25,4 +28,29 @@ PLAIN = MappingProxyType({"components": 1, "gate": None})
 #: one Gaussian and no gate (its listing's two slips are a separate setting, ``slips``).
 REPORT = MappingProxyType(
     {"method": "euler", "timing": "tick", "variant": "report", "components": 1, "gate": None}
+)
+#: What an outlier's reading is taken to be, per sensor, for :data:`ROBUST`: one sample in
+#: ten, landing anywhere over a span of 10 units of its reading (10 m of the lidar's
+#: distances, 10 rad/s of the wheel rate) or a whole turn of the heading: the density
+#: ``0.1 / span``, per unit of the reading.
+CLUTTER = MappingProxyType(
+    {"x": 0.1 / 10.0, "d_a": 0.1 / 10.0, "psi": 0.1 / (2 * np.pi), "phi_dot": 0.1 / 10.0}
+)
+#: A configuration that cannot lock itself out. The prior is split along the heading (9)
+#: and along ``y`` (3), 27 components; every component gates its own samples at 0.999,
+#: and a sample it rejects weighs it by the clutter density :data:`CLUTTER`; after 7
+#: consecutive samples of a sensor outside the gate the sensor is used again until one
+#: falls inside; after every grid step components lighter than 1e-9 are dropped and
+#: components closer than 0.1 (symmetric Kullback-Leibler divergence) merged.
+#: What it was measured to do is in ``studies/robust_default.py`` and chapter 11.
+ROBUST = MappingProxyType(
+    {
+        "components": 9,
+        "lateral_components": 3,
+        "gate": 0.999,
+        "clutter": CLUTTER,
+        "reopen": 7,
+        "merge": 0.1,
+        "prune": 1e-9,
+    }
 )

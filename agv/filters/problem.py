@@ -115,9 +115,9 @@ def prepare(
         )
     timeline = build_timeline(scenario, measurements, options.timing)
     mixture = None
-    if options.components > 1:
-        x0, P0, mixture = split_prior(x0, P0, options.components, batch)
-        values = np.repeat(values, options.components, axis=0)
+    if options.mixture_size > 1:
+        x0, P0, mixture = split_prior(x0, P0, options.components, batch, options.lateral_components)
+        values = np.repeat(values, options.mixture_size, axis=0)
     return Problem(
         scenario=scenario,
         system=system,

@@ -3,9 +3,10 @@
 A filter's loop over the events (:func:`agv.filters.extended.run`,
 :func:`agv.filters.unscented.run`) hands each step's outcome to a recorder: the prediction
 into an event (:meth:`Recorder.predicted`), the update at it (:meth:`Recorder.updated`)
-and the moments it leaves (:meth:`Recorder.filtered`). :func:`start` makes the recorder a
-problem needs and records the prior as the first event's prediction; its ``gate`` is
-what the loop's updates ask which samples to use.
+and the moments it leaves (:meth:`Recorder.filtered`), which returns the moments the loop
+goes on with. :func:`start` makes the recorder a problem needs and records the prior as
+the first event's prediction; its ``gate`` is what the loop's updates ask which samples
+to use, and its ``values`` are the samples of the stacked runs it goes on with.
 
 With ``store="all"`` (or ``"smoother"``, the same) every event's moments are kept, which
 a smoother needs; with ``store="grid"`` only the moments at the grid times and every
@@ -14,9 +15,12 @@ event's innovations, what a Monte Carlo evaluation needs, in a small fraction of
 When the runs are the components of Gaussian sums (``problem.mixture``),
 :class:`MixtureRecorder` forms the mixtures event by event: the components' weights are
 updated with their innovations' densities (:class:`agv.filters.mixture.MixtureWeights`),
-the gate decides for each mixture as a whole (:class:`agv.filters.mixture.MixtureGate`),
-and the mixtures' moments and innovations are what is kept (with the components' own run,
-when every event is stored).
+the gate decides for each mixture as a whole (:class:`agv.filters.mixture.MixtureGate`) or,
+with a clutter density, for each component (and a component's rejected samples weigh it by
+that density), and the mixtures' moments and innovations are what is kept (with the
+components' own run, when every event is stored). With ``merge`` or ``prune`` the sums are
+reduced after every grid step (:mod:`agv.filters.reduction`): the stacked runs the loop
+goes on with are then the components kept.
 """
 
 from __future__ import annotations
@@ -27,11 +31,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from agv.filters.gate import ChiSquareGate, Gate
+from agv.filters.gate import ChiSquareGate, Gate, ReopeningGate
 from agv.filters.gaussian import Correction, log_sum_exp
-from agv.filters.mixture import MixtureGate, MixtureWeights, merge
+from agv.filters.mixture import MixtureGate, MixtureWeights, clutter_log_likelihood, merge
 from agv.filters.options import FilterOptions, Store
 from agv.filters.problem import Problem
+from agv.filters.reduction import reduce
 from agv.filters.result import Events, FilterResult
 from agv.filters.timeline import Event
 
@@ -53,18 +58,33 @@ class Prediction:
     cross_cov: NDArray[np.float64]
 
 
-def start(problem: Problem, store: Store, mean: NDArray, cov: NDArray) -> Recorder:
-    """The recorder of ``problem`` (a :class:`MixtureRecorder` for Gaussian sums), with the
-    prior ``mean, cov`` recorded as the first event's prediction."""
+def start(problem: Problem, options: FilterOptions, mean: NDArray, cov: NDArray) -> Recorder:
+    """The recorder of ``problem`` with ``options`` (a :class:`MixtureRecorder` for Gaussian
+    sums), with the prior ``mean, cov`` recorded as the first event's prediction."""
+    store = options.store
     if problem.mixture is None:
-        recorder = Recorder(problem, store, runs=problem.runs, batch=problem.batch)
+        recorder = Recorder(problem, options, runs=problem.runs, batch=problem.batch)
     else:
         everything = None
-        if store != "grid":
-            everything = Recorder(problem, "all", runs=problem.runs, batch=True)
-        recorder = MixtureRecorder(problem, store, everything)
+        if store != "grid" and not options.reduces:
+            alone = single_options(options, "all")
+            everything = Recorder(problem, alone, runs=problem.runs, batch=True)
+        recorder = MixtureRecorder(problem, options, everything)
     recorder.predicted(0, Prediction(mean, cov, np.zeros_like(cov)))
     return recorder
+
+
+def single_options(options: FilterOptions, store: Store) -> FilterOptions:
+    """``options`` of one component of a Gaussian sum: a single Gaussian, ``store``."""
+    return replace(
+        options, components=1, lateral_components=1, clutter=None, merge=None, prune=None,
+        store=store,
+    )  # fmt: skip
+
+
+def reopening(gate: Gate, options: FilterOptions) -> Gate:
+    """``gate``, opened after ``options.reopen`` refusals in a row if that is set."""
+    return gate if options.reopen is None else ReopeningGate(gate, options.reopen)
 
 
 def _squeezer(batch: bool) -> Callable[[NDArray | None], NDArray | None]:
@@ -80,7 +100,8 @@ class Recorder:
     Parameters
     ----------
     problem : Problem
-    store : {"all", "smoother", "grid"}
+    options : FilterOptions
+        The filter's: its ``store`` and how its gate decides.
     runs : int
         Runs of the arrays (the problem's, or the mixtures' for a Gaussian sum).
     batch : bool
@@ -90,16 +111,25 @@ class Recorder:
     """
 
     def __init__(
-        self, problem: Problem, store: Store, runs: int, batch: bool, keeps_cross: bool = True
+        self,
+        problem: Problem,
+        options: FilterOptions,
+        runs: int,
+        batch: bool,
+        keeps_cross: bool = True,
     ) -> None:
         self.problem = problem
         self.batch = batch
         #: Which samples the loop's updates use.
-        self.gate: Gate = ChiSquareGate(problem.gate_threshold)
+        self.gate: Gate = reopening(ChiSquareGate(problem.gate_threshold), options)
+        #: The samples of the stacked runs the loop filters.
+        self.values = problem.values
+        #: Square roots that needed the eigen-decomposition, per run (the UKF's).
+        self.fallbacks = np.zeros(runs, dtype=int)
         na = problem.augmented_size
         timeline = problem.timeline
         count, width = timeline.records.shape
-        self.every = store != "grid"
+        self.every = options.store != "grid"
         shape = (runs, count) if self.every else (runs, 0)
         self.predicted_mean = np.empty((*shape, na))
         self.predicted_cov = np.empty((*shape, na, na))
@@ -136,8 +166,12 @@ class Recorder:
         self.nis[:, j] = correction.nis
         self.log_likelihood[:, j] = correction.log_likelihood
 
-    def filtered(self, j: int, mean: NDArray, cov: NDArray) -> None:
-        """Keep the moments event ``j`` leaves."""
+    def fell_back(self, fallback: NDArray[np.bool_]) -> None:
+        """Count the stacked runs whose square root needed the eigen-decomposition."""
+        self.fallbacks += fallback
+
+    def filtered(self, j: int, mean: NDArray, cov: NDArray) -> tuple[NDArray, NDArray]:
+        """Keep the moments event ``j`` leaves; they are the ones the loop goes on with."""
         if self.every:
             self.filtered_mean[:, j] = mean
             self.filtered_cov[:, j] = cov
@@ -145,6 +179,7 @@ class Recorder:
         if slot >= 0:
             self.grid_mean[:, slot] = mean
             self.grid_cov[:, slot] = cov
+        return mean, cov
 
     def _events(self, squeeze: Callable) -> Events:
         timeline = self.problem.timeline
@@ -168,9 +203,7 @@ class Recorder:
             log_likelihood=squeeze(self.log_likelihood),
         )
 
-    def result(
-        self, name: str, options: FilterOptions, fallbacks: NDArray | None = None
-    ) -> FilterResult:
+    def result(self, name: str, options: FilterOptions) -> FilterResult:
         """The filter's result.
 
         Parameters
@@ -179,14 +212,10 @@ class Recorder:
             The filter's name (``"ekf"``, ``"iekf"``, ``"ukf"``).
         options : FilterOptions
             Its options, kept in the result.
-        fallbacks : numpy.ndarray of int, shape (R,), optional
-            Square-root fallbacks per stacked run (none by default).
         """
         problem = self.problem
         squeeze = _squeezer(self.batch)
         n = problem.system.state_size
-        if fallbacks is None:
-            fallbacks = np.zeros(problem.runs, dtype=int)
         return FilterResult(
             name=name,
             scenario=problem.scenario,
@@ -197,7 +226,7 @@ class Recorder:
             P=squeeze(self.grid_cov[:, :, :n, :n]),
             grid_events=problem.timeline.grid_events,
             events=self._events(squeeze),
-            sqrt_fallbacks=squeeze(fallbacks),
+            sqrt_fallbacks=squeeze(self.fallbacks),
         )
 
 
@@ -205,26 +234,44 @@ class MixtureRecorder(Recorder):
     """The mixtures of ``problem.mixture``'s components, formed event by event.
 
     Its own arrays are the mixtures' (one per run of the measurements); ``components``,
-    when every event is stored, keeps the components' own run. Its gate decides for each
-    mixture as a whole, with the weights it keeps.
+    when every event is stored (and the sums are not reduced), keeps the components' own
+    run. Its gate decides for each mixture as a whole, with the weights it keeps, or, with
+    ``options.clutter``, for each component.
     """
 
-    def __init__(self, problem: Problem, store: Store, components: Recorder | None) -> None:
+    def __init__(
+        self, problem: Problem, options: FilterOptions, components: Recorder | None
+    ) -> None:
         mixture = problem.mixture
-        super().__init__(problem, store, mixture.runs, mixture.batch, keeps_cross=False)
+        super().__init__(problem, options, mixture.runs, mixture.batch, keeps_cross=False)
         self.mixture = mixture
         self.components = components
         self.weights = MixtureWeights(mixture)
-        self.gate = MixtureGate(mixture, problem.gate_threshold, self.weights)
-        self.history = np.empty((mixture.runs, mixture.size, problem.timeline.records.shape[0]))
+        self.clutter = None
+        if options.clutter is None:
+            inner = MixtureGate(problem.gate_threshold, self.weights)
+        else:
+            inner = ChiSquareGate(problem.gate_threshold)
+            self.clutter = {name: float(np.log(value)) for name, value in options.clutter}
+        self.gate = reopening(inner, options)
+        self.options = options
+        self.history = np.zeros((mixture.runs, mixture.size, problem.timeline.records.shape[0]))
+        #: Which of the prior's components each current one continues.
+        self.identity = np.tile(np.arange(mixture.size), (mixture.runs, 1))
         self.angles = tuple(problem.system.angle_states)
+
+    def fell_back(self, fallback: NDArray[np.bool_]) -> None:
+        """Count the components' fallbacks, per mixture (and per component if kept)."""
+        if self.components is not None:
+            self.components.fell_back(fallback)
+        self.fallbacks += self.weights.split(fallback).sum(axis=1)
 
     def predicted(self, j: int, prediction: Prediction) -> None:
         """Keep the components' prediction, and the mixtures' moments."""
         if self.components is not None:
             self.components.predicted(j, prediction)
         if self.every:
-            split = self.mixture.split
+            split = self.weights.split
             mean, cov = merge(
                 self.weights.normalised(), split(prediction.mean), split(prediction.cov),
                 self.angles,
@@ -234,10 +281,12 @@ class MixtureRecorder(Recorder):
 
     def updated(self, j: int, event: Event, correction: Correction) -> None:
         """Keep the components' update, the mixtures' innovations, and weigh the
-        components with their densities of the samples."""
+        components with their densities of the samples (and of the clutter they
+        rejected). A mixture uses the samples that all its components use, and rejects
+        those that components of more than half its weight reject."""
         if self.components is not None:
             self.components.updated(j, event, correction)
-        split = self.mixture.split
+        split = self.weights.split
         size = event.records.size
         predictive = self.weights.normalised()[:, :, None]
         used = split(correction.used).all(axis=1)
@@ -252,35 +301,65 @@ class MixtureRecorder(Recorder):
         self.innovation[:, j, :size] = np.where(used, mean, np.nan)
         self.innovation_cov[:, j, :size, :size] = cov
         self.used[:, j, :size] = used
-        self.rejected[:, j, :size] = split(correction.rejected).any(axis=1)
+        rejecting = np.sum(predictive * split(correction.rejected), axis=1)
+        self.rejected[:, j, :size] = rejecting > 0.5
         self.nis[:, j] = np.sum(mean * np.linalg.solve(solvable, mean[..., None])[..., 0], axis=1)
-        component_log_likelihood = split(correction.log_likelihood)
+        log_likelihood = correction.log_likelihood
+        if self.clutter is not None:
+            log_likelihood = log_likelihood + clutter_log_likelihood(
+                correction.rejected, event.sensors, self.clutter
+            )
         self.log_likelihood[:, j] = log_sum_exp(
-            self.weights.log_normalised() + component_log_likelihood, 1
+            self.weights.log_normalised() + split(log_likelihood), 1
         )[:, 0]
-        self.weights.absorb(correction.log_likelihood)
+        self.weights.absorb(log_likelihood)
 
-    def filtered(self, j: int, mean: NDArray, cov: NDArray) -> None:
-        """Keep the components' moments, the weights, and the mixtures' moments."""
+    def filtered(self, j: int, mean: NDArray, cov: NDArray) -> tuple[NDArray, NDArray]:
+        """Keep the components' moments, the weights, and the mixtures' moments; after a
+        grid step, reduce the sums if asked to. Returns the components the loop goes on
+        with."""
         if self.components is not None:
             self.components.filtered(j, mean, cov)
         weights = self.weights.normalised()
-        self.history[:, :, j] = weights
+        slots = np.zeros((self.mixture.runs, self.mixture.size + 1))  # the last: padding's
+        np.put_along_axis(slots, self.identity, weights, axis=1)
+        self.history[:, :, j] = slots[:, :-1]
         if self.every or self.grid_slot[j] >= 0:
-            split = self.mixture.split
+            split = self.weights.split
             mixed_mean, mixed_cov = merge(weights, split(mean), split(cov), self.angles)
             super().filtered(j, mixed_mean, mixed_cov)
+        if self.options.reduces and self.grid_slot[j] >= 0:
+            return self._reduce(mean, cov)
+        return mean, cov
 
-    def result(
-        self, name: str, options: FilterOptions, fallbacks: NDArray | None = None
-    ) -> FilterResult:
-        """The mixtures' result, with the components' weights after every event and, when
-        every event is stored, the components' own run as a batch of runs x K."""
-        if fallbacks is None:
-            fallbacks = np.zeros(self.problem.runs, dtype=int)
+    def _reduce(self, mean: NDArray, cov: NDArray) -> tuple[NDArray, NDArray]:
+        """Prune and merge the sums (:func:`agv.filters.reduction.reduce`) and stack the
+        components kept."""
+        split, runs = self.weights.split, self.mixture.runs
+        reduced = reduce(
+            self.weights.log, split(mean), split(cov), prune=self.options.prune,
+            merge=self.options.merge, angles=self.angles,
+        )  # fmt: skip
+        size = reduced.source.shape[1]
+        rows = (np.arange(runs)[:, None] * self.weights.log.shape[1] + reduced.source).ravel()
+        identity = np.take_along_axis(self.identity, reduced.source, axis=1)
+        self.identity = np.where(np.isfinite(reduced.log_weights), identity, self.mixture.size)
+        self.weights.log = reduced.log_weights
+        self.values = self.values[rows]
+        if isinstance(self.gate, ReopeningGate):
+            self.gate.reorder(rows)
+        return (
+            reduced.means.reshape(runs * size, -1),
+            reduced.covs.reshape(runs * size, *cov.shape[1:]),
+        )
+
+    def result(self, name: str, options: FilterOptions) -> FilterResult:
+        """The mixtures' result, with the weights of the prior's components after every
+        event (a merged component's weight is its heavier parent's, a pruned one's zero)
+        and, when every event is stored and the sums are not reduced, the components' own
+        run as a batch of runs x K."""
         components = None
         if self.components is not None:
-            alone = replace(options, components=1, store="all")
-            components = self.components.result(name, alone, fallbacks)
-        mixed = super().result(name, options, self.mixture.split(fallbacks).sum(axis=1))
+            components = self.components.result(name, single_options(options, "all"))
+        mixed = super().result(name, options)
         return replace(mixed, components=components, weights=_squeezer(self.batch)(self.history))

@@ -152,7 +152,12 @@ def _smoothed(result: FilterResult, name: str, filters: tuple[str, ...]) -> Smoo
             "(this result kept only the grid's)"
         )
     batch = result.runs is not None
-    if result.options.components > 1:
+    if result.options.mixture_size > 1:
+        if result.components is None:
+            raise ValueError(
+                f"{name} smooths a Gaussian sum's components: this one was merged or pruned "
+                "(merge, prune) and kept no components' run"
+            )
         means, covs = _smoothed_events(result.components)
         final = result.weights[..., -1] if batch else result.weights[None, :, -1]
         mean, cov = mix(final, means, covs, result.angle_states)

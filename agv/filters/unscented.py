@@ -27,7 +27,7 @@ noise is replaced by the next step's fresh ``N(0, Q)`` (see :mod:`agv.filters.au
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Collection, Mapping
 from typing import NamedTuple
 
 import numpy as np
@@ -66,6 +66,11 @@ def ukf(
     components: int = COMPONENTS,
     store: Store = "all",
     system: System | None = None,
+    lateral_components: int = 1,
+    reopen: int | None = None,
+    clutter: Mapping[str, float] | None = None,
+    merge: float | None = None,
+    prune: float | None = None,
 ) -> FilterResult:
     """Unscented Kalman filter of one run or of a batch of runs.
 
@@ -73,7 +78,7 @@ def ukf(
     ----------
     measurements, scenario, x0, P0, method, timing, variant, slips, gate, system
         As for :func:`agv.filters.ekf`.
-    components, store
+    components, store, lateral_components, reopen, clutter, merge, prune
         As for :func:`agv.filters.ekf`.
     alpha, beta, kappa : float
         The scaled unscented transform's parameters (:func:`agv.unscented.unscented_weights`);
@@ -91,8 +96,11 @@ def ukf(
         For arguments of the wrong type, shape or value; the message names the argument.
     """
     options = UkfOptions(
-        method, timing, variant, slips, gate, components, store, alpha, beta, kappa
-    )
+        method=method, timing=timing, variant=variant, slips=slips, gate=gate,
+        components=components, store=store, lateral_components=lateral_components,
+        reopen=reopen, clutter=clutter, merge=merge, prune=prune, alpha=alpha, beta=beta,
+        kappa=kappa,
+    )  # fmt: skip
     problem = prepare(measurements, scenario, x0, P0=P0, system=system, options=options)
     return run(problem, options)
 
@@ -103,25 +111,24 @@ def run(problem: Problem, options: UkfOptions) -> FilterResult:
     ``problem`` may be reused for other options of the same data."""
     system, events = problem.system, problem.timeline.events
     weights = unscented_weights(problem.augmented_size, options.alpha, options.beta, options.kappa)
-    fallbacks = [np.zeros(problem.runs, dtype=bool)]  # which runs fell back, at each draw
     mean, cov = problem.prior()
-    recorder = record.start(problem, options.store, mean, cov)
+    recorder = record.start(problem, options, mean, cov)
     for j, event in enumerate(events):
         if j:
             points = SigmaPoints.of(mean, cov, weights)
-            fallbacks.append(points.fallback)
+            recorder.fell_back(points.fallback)
             prediction = predict(system, points, event, problem.Q)
             mean, cov = prediction.mean, prediction.cov
             recorder.predicted(j, prediction)
         if event.records.size:
             points = SigmaPoints.of(mean, cov, weights)
-            fallbacks.append(points.fallback)
-            samples = problem.values[:, event.records]
+            recorder.fell_back(points.fallback)
+            samples = recorder.values[:, event.records]
             correction = update(system, points, event, samples, recorder.gate)
             mean, cov = correction.mean, correction.cov
             recorder.updated(j, event, correction)
-        recorder.filtered(j, mean, cov)
-    return recorder.result("ukf", options, np.sum(fallbacks, axis=0, dtype=int))
+        mean, cov = recorder.filtered(j, mean, cov)
+    return recorder.result("ukf", options)
 
 
 class SigmaPoints(NamedTuple):
