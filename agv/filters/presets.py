@@ -29,12 +29,21 @@ PLAIN = MappingProxyType({"components": 1, "gate": None})
 REPORT = MappingProxyType(
     {"method": "euler", "timing": "tick", "variant": "report", "components": 1, "gate": None}
 )
-#: What an outlier's reading is taken to be, per sensor, for :data:`ROBUST`: one sample in
-#: ten, landing anywhere over a span of 10 units of its reading (10 m of the lidar's
-#: distances, 10 rad/s of the wheel rate) or a whole turn of the heading: the density
-#: ``0.1 / span``, per unit of the reading.
+#: The share of a sensor's samples that :data:`CLUTTER` takes to be outliers.
+CLUTTER_RATE = 0.1
+#: The span of a reading over which an outlier may land, per unit of the reading (m for
+#: the lidar's distances, rad/s for the wheel rate); the heading's is a whole turn.
+CLUTTER_SPAN = 10.0
+#: What an outlier's reading is taken to be, per sensor, for :data:`ROBUST`: a share
+#: ``CLUTTER_RATE`` of the samples, landing anywhere over ``CLUTTER_SPAN`` (or a whole turn
+#: of the heading): the density ``CLUTTER_RATE / span``, per unit of the reading.
 CLUTTER = MappingProxyType(
-    {"x": 0.1 / 10.0, "d_a": 0.1 / 10.0, "psi": 0.1 / (2 * np.pi), "phi_dot": 0.1 / 10.0}
+    {
+        "x": CLUTTER_RATE / CLUTTER_SPAN,
+        "d_a": CLUTTER_RATE / CLUTTER_SPAN,
+        "psi": CLUTTER_RATE / (2 * np.pi),
+        "phi_dot": CLUTTER_RATE / CLUTTER_SPAN,
+    }
 )
 #: A configuration that cannot lock itself out. The prior is split along the heading (9)
 #: and along ``y`` (3), 27 components; every component gates its own samples at 0.999,

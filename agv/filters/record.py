@@ -253,6 +253,9 @@ class MixtureRecorder(Recorder):
         else:
             inner = ChiSquareGate(problem.gate_threshold)
             self.clutter = {name: float(np.log(value)) for name, value in options.clutter}
+            missing = sorted(set(problem.timeline.sensors.ravel()) - {""} - set(self.clutter))
+            if missing:
+                raise ValueError(f"clutter has no density for the sensors {missing}")
         self.gate = reopening(inner, options)
         self.options = options
         self.history = np.zeros((mixture.runs, mixture.size, problem.timeline.records.shape[0]))
