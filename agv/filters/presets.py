@@ -51,7 +51,19 @@ CLUTTER = MappingProxyType(
 #: consecutive samples of a sensor outside the gate the sensor is used again until one
 #: falls inside; after every grid step components lighter than 1e-9 are dropped and
 #: components closer than 0.1 (symmetric Kullback-Leibler divergence) merged.
-#: What it was measured to do is in ``studies/robust_default.py`` and chapter 11.
+#:
+#: Measured (``studies/robust_default.py``, chapter 11; 200 case-study runs each with truths
+#: drawn from the prior and with truths at the origin, EKF): a heading started 5 or 10
+#: prior sigmas off settles in 99.5 to 100 % of the runs (the default: 0 to 80 %); 3 % and
+#: 10 % of the lidar's samples off by 1 to 5 m raise the RMSE after 10 s by at most 1.016
+#: and 1.057 times (largest state); no clean run lost, NEES/n after 5 s 1.03 [0.99, 1.06]
+#: (prior) and 0.98 [0.95, 1.01] (origin); no run off 2 s after a 2 s lidar outage; no NaN
+#: or covariance not positive definite. Missed: each state's mean e^2/P over 1 s windows
+#: from 3 s spans 0.72 to 2.28 (prior; y and theta near 4 s) and 0.44 to 1.22 (origin),
+#: against [0.8, 1.25]; a run costs 4.1 times the plain EKF's CPU time, as the default does
+#: (``benchmarks/robust_cost.py``). After a start 10 sigmas off, more runs from the prior
+#: have their position off by 10 cm after 16 s than with the plain EKF (26 and 7 of 200
+#: against 6 and 1).
 ROBUST = MappingProxyType(
     {
         "components": 9,
